@@ -126,7 +126,9 @@ class RobotModel:
         names = [model.names[j] for j in kept] + [ee_frame]
         self.segment_frames = tuple(zip(names[:-1], names[1:]))
         self.n_segments = len(kept)
-        self._tril = np.tril_indices(n, -1)
+        upper = np.triu_indices(n, 1)  # flat indices of the strict upper / lower triangles
+        self._upper = np.ravel_multi_index(upper, (n, n))
+        self._lower = np.ravel_multi_index(upper[::-1], (n, n))
 
     def __repr__(self) -> str:
         return f"RobotModel({self.name!r}, nq={self.nq}, segments={self.n_segments})"
@@ -190,7 +192,8 @@ class RobotModel:
         """Inertia matrix B(q) of eq 8, (n, n), symmetric positive definite."""
         q = self._check(q, "q")
         b = pin.crba(self.model, self._data, q).copy()  # upper triangle only
-        b[self._tril] = b.T[self._tril]
+        flat = b.reshape(-1)
+        flat[self._lower] = flat[self._upper]
         return b
 
     def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
