@@ -38,10 +38,10 @@ class KinematicsResult:
 
     a, b: (L, 3) segment start and end points in the world frame; b[i] is a[i + 1].
     ja, jb: (L, 3, n) positional Jacobians of a and b (world axes).
-    a, b, ja, jb and ee_position are read-only views of two shared arrays.
     ee_position: (3,), ee_rotation: (3, 3) of the end-effector frame in the world.
     ee_jacobian: (6, n) geometric Jacobian of the end-effector frame, linear rows first,
         then angular, LOCAL_WORLD_ALIGNED (origin of the frame, world axes).
+    a, b, ja, jb and ee_position are read-only views of two arrays owned by this result.
     """
 
     a: np.ndarray
