@@ -1,0 +1,264 @@
+"""dfgym.danger_field against independent computations of eq 1-7."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+
+from dfgym.danger_field import DangerFieldParams, danger_field
+
+PAPER = dict(lambda1=2.0, lambda2=2.0, lambda3=1.0)
+
+
+def elementary(params, r_j, r_s, v_s):
+    """eq 1 and eq 2, straight from the paper."""
+    d = r_j - r_s
+    dist, speed = np.linalg.norm(d), np.linalg.norm(v_s)
+    sdf = 1.0 / (params.eps + dist**params.lambda1)
+    ddf = speed ** (params.lambda2 - 1) * (dist * speed + d @ v_s) / (params.eps + dist ** (params.lambda3 + 1))
+    return sdf, ddf
+
+
+def quad_field(params, a, b, ja, jb, qd, points):
+    """eq 3 by scipy's adaptive quadrature, summed over links."""
+    sdf, ddf = np.zeros(len(points)), np.zeros(len(points))
+    for j, r_j in enumerate(points):
+        for al, bl, jal, jbl in zip(a, b, ja, jb):
+            va, vb = jal @ qd, jbl @ qd
+
+            def integrand(s, k):
+                return elementary(params, r_j, al + s * (bl - al), va + s * (vb - va))[k]
+
+            for k, out in ((0, sdf), (1, ddf)):
+                out[j] += quad(integrand, 0.0, 1.0, args=(k,), epsabs=0.0, epsrel=1e-13, limit=400)[0]
+    return sdf, ddf
+
+
+def closed_form_sdf(eps, a, b, points):
+    """Static field for lambda1 = 2: int_0^1 ds / (eps + |d0 - s u|^2) by the arctan formula."""
+    out = np.zeros(len(points))
+    for al, bl in zip(a, b):
+        u = bl - al
+        d0 = points - al
+        l2, d0u = u @ u, d0 @ u
+        k = np.sqrt(np.sum(np.cross(d0, u) ** 2, axis=1) + eps * l2)  # sqrt(l2 (eps + |d0|^2) - d0u^2)
+        out += (np.arctan((l2 - d0u) / k) + np.arctan(d0u / k)) / k
+    return out
+
+
+def segment_distance(a, b, points):
+    """Distance of each point from the nearest segment."""
+    u = b - a
+    s = np.clip(np.einsum("lk,mlk->ml", u, points[:, None] - a) / np.sum(u * u, axis=1), 0, 1)
+    nearest = a + s[..., None] * u
+    return np.linalg.norm(points[:, None] - nearest, axis=2).min(axis=1)
+
+
+def random_case(rng, n_links=3, n_points=4, n_joints=4, scale=1.0):
+    """A random chain of segments with random endpoint Jacobians and velocities."""
+    joints = np.cumsum(rng.normal(scale=0.6 * scale, size=(n_links + 1, 3)), axis=0)
+    a, b = joints[:-1], joints[1:]
+    ja = rng.normal(size=(n_links, 3, n_joints))
+    jb = rng.normal(size=(n_links, 3, n_joints))
+    qd = rng.normal(size=n_joints)
+    points = joints.mean(axis=0) + rng.normal(scale=0.8 * scale, size=(n_points, 3))
+    return a, b, ja, jb, qd, points
+
+
+def far_cases(seed, count, min_distance=0.02):
+    rng = np.random.default_rng(seed)
+    while count:
+        case = random_case(rng)
+        if segment_distance(case[0], case[1], case[5]).min() >= min_distance:
+            count -= 1
+            yield rng, case
+
+
+@pytest.mark.parametrize("eps", [1e-3, 1e-2, 0.1, 1.0])
+def test_matches_adaptive_quadrature(eps):
+    params = DangerFieldParams(eps=eps, **PAPER)
+    worst = 0.0
+    for _, case in far_cases(seed=int(eps * 1e4), count=6):
+        res = danger_field(params, *case)
+        sdf, ddf = quad_field(params, *case)
+        worst = max(worst, np.max(np.abs(res.sdf - sdf) / sdf), np.max(np.abs(res.ddf - ddf) / np.maximum(ddf, 1e-300)))
+    assert worst <= 1e-6
+
+
+@pytest.mark.parametrize("lambdas", [(3.0, 2.0, 1.0), (2.0, 3.0, 2.0), (2.5, 2.5, 1.5)])
+def test_matches_adaptive_quadrature_other_exponents(lambdas):
+    params = DangerFieldParams(0.05, *lambdas)
+    for _, case in far_cases(seed=7, count=4):
+        res = danger_field(params, *case)
+        sdf, ddf = quad_field(params, *case)
+        np.testing.assert_allclose(res.sdf, sdf, rtol=1e-6)
+        np.testing.assert_allclose(res.ddf, ddf, rtol=1e-6)
+
+
+def test_static_field_matches_closed_form():
+    rng = np.random.default_rng(3)
+    for eps in (1e-3, 0.1, 1.0):
+        params = DangerFieldParams(eps=eps, **PAPER)
+        for _ in range(20):
+            a, b, ja, jb, qd, points = random_case(rng, scale=rng.uniform(0.05, 2.0))
+            res = danger_field(params, a, b, ja, jb, qd, points)
+            exact = closed_form_sdf(eps, a, b, points)
+            far = segment_distance(a, b, points) >= 0.02
+            np.testing.assert_allclose(res.sdf[far], exact[far], rtol=1e-6)
+            np.testing.assert_allclose(res.sdf, exact, rtol=1e-3)  # near and on segments too
+
+
+def test_grad_sdf_matches_finite_differences():
+    """Affine geometry a(q) = a0 + ja q, b(q) = b0 + jb q makes ja, jb the exact Jacobians."""
+    params = DangerFieldParams(eps=0.05, **PAPER)
+    step = 1e-6
+    for _, (a, b, ja, jb, qd, points) in far_cases(seed=11, count=10, min_distance=0.05):
+        res = danger_field(params, a, b, ja, jb, qd, points)
+        fd = np.empty_like(res.grad_sdf)
+        for i in range(ja.shape[2]):
+            dq = np.zeros(ja.shape[2])
+            dq[i] = step
+            plus = danger_field(params, a + ja @ dq, b + jb @ dq, ja, jb, qd, points).sdf
+            minus = danger_field(params, a - ja @ dq, b - jb @ dq, ja, jb, qd, points).sdf
+            fd[:, i] = (plus - minus) / (2 * step)
+        np.testing.assert_allclose(res.grad_sdf, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+def test_ddf_dqd_matches_finite_differences():
+    params = DangerFieldParams(eps=0.05, **PAPER)
+    step = 1e-6
+    for _, (a, b, ja, jb, qd, points) in far_cases(seed=12, count=10, min_distance=0.05):
+        res = danger_field(params, a, b, ja, jb, qd, points)
+        fd = np.empty_like(res.ddf_dqd)
+        for i in range(len(qd)):
+            dqd = np.zeros(len(qd))
+            dqd[i] = step
+            plus = danger_field(params, a, b, ja, jb, qd + dqd, points).ddf
+            minus = danger_field(params, a, b, ja, jb, qd - dqd, points).ddf
+            fd[:, i] = (plus - minus) / (2 * step)
+        np.testing.assert_allclose(res.ddf_dqd, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("lambda2", [2.0, 2.7, 4.0])
+def test_theorem_3_1(lambda2):
+    """eq 7: dDF/dqd . qd = lambda2 DDF at every point, near segments too."""
+    rng = np.random.default_rng(int(lambda2 * 10))
+    params = DangerFieldParams(eps=0.01, lambda2=lambda2)
+    for _ in range(50):
+        a, b, ja, jb, qd, points = random_case(rng, scale=rng.uniform(0.05, 2.0))
+        res = danger_field(params, a, b, ja, jb, qd, points)
+        np.testing.assert_allclose(res.ddf_dqd @ qd, lambda2 * res.ddf, rtol=1e-10, atol=1e-12 * res.ddf.max())
+
+
+def test_zero_velocity_gives_zero_kinetic_field():
+    """Note 3: dDDF/dqd is 0 where v_s = 0."""
+    a, b, ja, jb, _, points = random_case(np.random.default_rng(5))
+    res = danger_field(DangerFieldParams(eps=0.1), a, b, ja, jb, np.zeros(ja.shape[2]), points)
+    assert np.all(res.ddf == 0.0) and np.all(res.ddf_dqd == 0.0)
+    assert np.all(np.isfinite(res.grad_sdf)) and np.all(res.sdf > 0)
+
+
+def test_moving_away_and_towards():
+    """eq 2: DDF is 0 where the link moves straight away from the point, largest moving towards it."""
+    params = DangerFieldParams(eps=0.1)
+    a, b = np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])
+    jac = np.eye(3)[None]  # qd is the (uniform) velocity of the segment
+    on_axis, beside = np.array([[-1.0, 0.0, 0.0]]), np.array([[0.5, -1.0, 0.0]])
+    away = danger_field(params, a, b, jac, jac, np.array([1.0, 0, 0]), on_axis).ddf[0]
+    towards = danger_field(params, a, b, jac, jac, np.array([-1.0, 0, 0]), on_axis).ddf[0]
+    assert away == pytest.approx(0.0, abs=1e-14)
+    # towards: int 2 (1 + s) / (eps + (1 + s)^2) ds = log(eps + 4) - log(eps + 1)
+    assert towards == pytest.approx(np.log(params.eps + 4) - np.log(params.eps + 1), rel=1e-8)
+    side = [danger_field(params, a, b, jac, jac, v, beside).ddf[0] for v in np.eye(3)]
+    assert danger_field(params, a, b, jac, jac, np.array([0, -1.0, 0]), beside).ddf[0] > side[0] > 0
+
+
+def test_batched_matches_single():
+    rng = np.random.default_rng(9)
+    params = DangerFieldParams(eps=0.02)
+    cases = [random_case(rng) for _ in range(5)]
+    stacked = [np.stack(x) for x in zip(*cases)]
+    for batch_points in (stacked[5], stacked[5][0]):
+        res = danger_field(params, *stacked[:5], batch_points)
+        for i, case in enumerate(cases):
+            points = case[5] if batch_points.ndim == 3 else stacked[5][0]
+            one = danger_field(params, *case[:5], points)
+            for name in ("sdf", "ddf", "grad_sdf", "ddf_dqd"):
+                np.testing.assert_allclose(getattr(res, name)[i], getattr(one, name), rtol=1e-12, atol=1e-14)
+    assert res.sdf.shape == (5, 4) and res.grad_sdf.shape == (5, 4, 4)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    eps=st.floats(1e-4, 10.0),
+    lambdas=st.tuples(st.floats(2.0, 4.0), st.floats(2.0, 4.0), st.floats(1.0, 3.0)),
+    scale=st.floats(1e-3, 10.0),
+    n_links=st.integers(1, 7),
+    n_points=st.integers(1, 6),
+)
+def test_properties_over_random_geometry(seed, eps, lambdas, scale, n_links, n_points):
+    rng = np.random.default_rng(seed)
+    case = random_case(rng, n_links=n_links, n_points=n_points, scale=scale)
+    params = DangerFieldParams(eps, *lambdas)
+    res = danger_field(params, *case)
+    for value in (res.sdf, res.ddf, res.grad_sdf, res.ddf_dqd):
+        assert np.all(np.isfinite(value))
+    assert np.all(res.sdf > 0) and np.all(res.ddf >= 0) and np.all(res.df >= 0)
+    assert np.all(res.sdf <= n_links / eps * (1 + 1e-12))  # SDF_e <= 1/eps
+    qd = case[4]
+    np.testing.assert_allclose(res.ddf_dqd @ qd, lambdas[1] * res.ddf, rtol=1e-9, atol=1e-12 * (1 + res.ddf.max()))
+
+
+def test_points_on_segments_are_finite():
+    a, b = np.array([[0.0, 0, 0], [1.0, 0, 0]]), np.array([[1.0, 0, 0], [1.0, 1.0, 0]])
+    ja = np.random.default_rng(0).normal(size=(2, 3, 2))
+    points = np.array([[0.0, 0, 0], [0.5, 0, 0], [1.0, 0, 0], [1.0, 1.0, 0], [1.0, 0.5, 1e-9]])
+    res = danger_field(DangerFieldParams(eps=1e-3), a, b, ja, ja, np.array([1.0, -2.0]), points)
+    assert all(np.all(np.isfinite(x)) for x in (res.sdf, res.ddf, res.grad_sdf, res.ddf_dqd))
+    assert np.all(res.sdf <= 2 / 1e-3)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(eps=0.0), "eps"),
+        (dict(eps=-1.0), "eps"),
+        (dict(eps=float("nan")), "eps"),
+        (dict(eps=0.1, lambda1=1.9), "lambda1"),
+        (dict(eps=0.1, lambda2=1.0), "lambda2"),
+        (dict(eps=0.1, lambda3=0.5), "lambda3"),
+        (dict(eps="x"), "eps"),
+    ],
+)
+def test_bad_params(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        DangerFieldParams(**kwargs)
+
+
+def test_bad_arrays():
+    a, b, ja, jb, qd, points = random_case(np.random.default_rng(1))
+    params = DangerFieldParams(eps=0.1)
+    good = dict(a=a, b=b, ja=ja, jb=jb, qd=qd, points=points)
+    bad = {
+        "a": [a[:, :2], a[0]],
+        "b": [b[:-1], b[:, :2]],
+        "ja": [ja[..., :-1], ja[:-1]],
+        "jb": [jb[:, :2], jb[..., None]],
+        "qd": [qd[:-1], qd[None]],
+        "points": [points[:, :2], points[0]],
+    }
+    for name, values in bad.items():
+        for value in values:
+            with pytest.raises(ValueError, match=name):
+                danger_field(params, **{**good, name: value})
+        for poison in (np.nan, np.inf):
+            value = np.array(good[name], dtype=float)
+            value.flat[-1] = poison
+            with pytest.raises(ValueError, match=f"{name} must be finite"):
+                danger_field(params, **{**good, name: value})
+    with pytest.raises(ValueError, match="params"):
+        danger_field({"eps": 0.1}, a, b, ja, jb, qd, points)
+    with pytest.raises(ValueError, match="qd"):
+        danger_field(params, a, b, ja, jb, np.array(["a", "b", "c", "d"]), points)
