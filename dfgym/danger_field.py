@@ -38,8 +38,9 @@ NODES = 8
 """Gauss-Legendre nodes per sub-interval (four sub-intervals per link and point)."""
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(NODES)
-_TINY = 1e-300
-_MIN_WIDTH = 0.05
+_TINY = 1e-300  # floor of squared lengths and speeds before division
+_MIN_WIDTH = 0.05  # narrowest sinh map about the slowest point, in units of the segment
+_CHUNK = 256  # configurations per pass of the batched core
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,14 @@ def danger_field(
     elif arrays[5].ndim == 2:
         arrays[5] = arrays[5][None]
     with np.errstate(invalid="ignore", over="ignore"):  # bad input is reported below instead
-        sdf, ddf, grad_sdf, ddf_dqd = _field(params, *arrays)
+        if len(arrays[0]) <= _CHUNK:
+            sdf, ddf, grad_sdf, ddf_dqd = _field(params, *arrays)
+        else:  # chunks keep the node arrays in cache
+            chunks = [
+                _field(params, *(x if x.shape[0] == 1 else x[i : i + _CHUNK] for x in arrays))
+                for i in range(0, len(arrays[0]), _CHUNK)
+            ]
+            sdf, ddf, grad_sdf, ddf_dqd = (np.concatenate(parts) for parts in zip(*chunks))
     # Non-finite input always reaches the output, so one check here covers all of it.
     if not np.isfinite(sdf.sum() + ddf.sum() + grad_sdf.sum() + ddf_dqd.sum()):
         for name, x in zip(_ARGS, arrays):
