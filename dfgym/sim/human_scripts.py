@@ -1,0 +1,428 @@
+"""Scripted human motions: pose and pose rate as pure functions of time.
+
+A script is called as ``pose, pose_dot = script(t)`` (both (14,), POSE_NAMES layout); the
+rate is the exact analytic time derivative. Scripts hold no state that is stepped forward:
+the same parameters (and the same seed) give the same motion bit for bit at any t, and a
+reset is simply t = 0. Build them with :func:`make_script`.
+
+Defaults are for the IRB-140 cell of section 6: robot base at the origin on a pedestal,
+table top at z = 0 over x in [0.3, 0.9], y in [-0.8, 0.6], floor at z = -0.75, production
+cycle between (0.5, -0.4, 0.2) and (0.5, 0.2, 0.2). The human works across the table from
+the robot, at (1.2, -0.1) facing -x: the torso 1.2 m from the base (the arm reaches 0.81 m),
+0.6-0.7 m from the robot's path, the hands over the table's far half.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from numbers import Integral, Real
+
+import numpy as np
+
+from dfgym.sim.skeleton import KEYPOINT_INDEX, POSE_INDEX, POSE_SIZE, Skeleton, standing_pose
+
+CELL_RADIUS = 2.0  # m: the workcell, a disc around the robot base
+WORK_POSITION = (1.2, -0.1)  # m: where the human stands to work beside the table
+FLOOR_Z = -0.75  # m
+MAX_SPEED = 1.6  # m/s, ISO 13855 walking approach speed
+
+# Gait: amplitudes (rad) at the nominal speed, stride (m per gait cycle, two steps).
+_HIP_SWING, _KNEE_FLEX, _ARM_SWING, _WALK_ELBOW = 0.35, 0.6, 0.3, 0.3
+_STRIDE = 1.4
+_NOMINAL_SPEED = 1.3
+
+_I = POSE_INDEX
+_ARM = {"left": _I["left_shoulder_azimuth"], "right": _I["right_shoulder_azimuth"]}
+
+# Working over the table: trunk pitch, and per arm (azimuth, elevation, elbow) as
+# centre, amplitude (rad), angular frequency (rad/s), phase (rad, left arm; right + pi/2).
+_WORK_PITCH = 0.2
+_WORK_ARM = ((-0.3, 0.15, 1.9, 0.0), (0.35, 0.12, 3.1, 1.0), (1.05, 0.15, 2.5, 2.0))
+_WORK_BLEND = 1.0  # s to raise the arms to the work posture, and to lower them
+
+
+class Script:
+    """Base of the scripts: ``script(t) -> (pose, pose_dot)``."""
+
+    random = False  # whether make_script passes it the rng
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        if not math.isfinite(t):
+            raise ValueError(f"t must be finite, got {t!r}")
+        q, qd = self._evaluate(float(t))
+        return np.array(q), np.array(qd)
+
+    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
+        raise NotImplementedError
+
+
+class Static(Script):
+    """Standing still, arms hanging, at ``position`` facing ``heading`` (default: the robot)."""
+
+    def __init__(self, position: Sequence[float] = WORK_POSITION, heading: float = math.pi) -> None:
+        x, y = _point(position, "position", 2)
+        _finite(heading, "heading")
+        self._pose = standing_pose(x, y, heading).tolist()
+
+    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
+        return list(self._pose), [0.0] * POSE_SIZE
+
+
+class WalkInAndLeave(Script):
+    """Walks into the cell, works at the table, walks out (section 6's operator).
+
+    The human stands at ``start`` (outside the cell disc of radius ``cell_radius`` around the
+    robot base), walks in a straight line to ``work_position`` at ``speed`` (raised-cosine
+    speed ramps of ``ramp`` s at both ends) so that the torso crosses the cell boundary at
+    ``enter_time``; turns to ``work_heading`` and works with both arms over the table; then
+    walks to ``exit`` (default: back to ``start``), crossing the boundary at ``leave_time``.
+    With the defaults: walks 5.3-8.4 s, enters at 7.0 s, works 8.4-31.6 s (arms up by
+    9.4 s, down by 31.6 s), walks out 31.6-34.7 s, leaves the cell at 33.0 s.
+    """
+
+    def __init__(self, start: Sequence[float] = (1.2, -3.5),
+                 work_position: Sequence[float] = WORK_POSITION, work_heading: float = math.pi,
+                 exit: Sequence[float] | None = None, enter_time: float = 7.0,
+                 leave_time: float = 33.0, speed: float = _NOMINAL_SPEED, ramp: float = 0.5,
+                 cell_radius: float = CELL_RADIUS) -> None:
+        self._start = _point(start, "start", 2)
+        self._work = _point(work_position, "work_position", 2)
+        self._exit = self._start if exit is None else _point(exit, "exit", 2)
+        _finite(work_heading, "work_heading")
+        _finite(enter_time, "enter_time")
+        _finite(leave_time, "leave_time")
+        _in_range(speed, "speed", 0.0, MAX_SPEED, "m/s")
+        _in_range(ramp, "ramp", 0.0, 5.0, "s")
+        _in_range(cell_radius, "cell_radius", 0.0, 100.0, "m")
+        if math.hypot(*self._start) <= cell_radius:
+            raise ValueError(f"start must be outside the cell (|start| > {cell_radius}), "
+                             f"got {start!r}")
+        if math.hypot(*self._exit) <= cell_radius:
+            raise ValueError(f"exit must be outside the cell (|exit| > {cell_radius}), "
+                             f"got {exit!r}")
+        if math.hypot(*self._work) >= cell_radius:
+            raise ValueError(f"work_position must be inside the cell (|work_position| < "
+                             f"{cell_radius}), got {work_position!r}")
+        self._speed, self._ramp = float(speed), float(ramp)
+        self._in = _Leg(self._start, self._work, speed, ramp, "start")
+        self._out = _Leg(self._work, self._exit, speed, ramp, "exit")
+        self.walk_in_time = enter_time - self._in.time_to(_cross(self._in, cell_radius))
+        self.arrival_time = self.walk_in_time + self._in.duration
+        self.walk_out_time = leave_time - self._out.time_to(_cross(self._out, cell_radius))
+        if self.walk_out_time - self.arrival_time < 2.0 * _WORK_BLEND:
+            raise ValueError(f"leave_time must be at least {2.0 * _WORK_BLEND} s of work after the "
+                             f"arrival at {self.arrival_time:.2f} s, got {leave_time!r}")
+        self._heading_in = math.atan2(self._in.uy, self._in.ux)
+        self._turn_in = _wrap(work_heading - self._heading_in)
+        self._turn_out = _wrap(math.atan2(self._out.uy, self._out.ux) - work_heading)
+
+    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
+        q, qd = [0.0] * POSE_SIZE, [0.0] * POSE_SIZE
+        if t < self.walk_out_time:
+            leg, t0 = self._in, self.walk_in_time
+        else:
+            leg, t0 = self._out, self.walk_out_time
+        s, v, a = leg.travel(t - t0)
+        q[0], q[1] = leg.x0 + s * leg.ux, leg.y0 + s * leg.uy
+        qd[0], qd[1] = v * leg.ux, v * leg.uy
+        half_turn = 0.5 * _WORK_BLEND
+        u1, du1 = _smoothstep(t, self.arrival_time - half_turn, self.arrival_time + half_turn)
+        u2, du2 = _smoothstep(t, self.walk_out_time - half_turn, self.walk_out_time + half_turn)
+        q[2] = self._heading_in + self._turn_in * u1 + self._turn_out * u2
+        qd[2] = self._turn_in * du1 + self._turn_out * du2
+        _add_gait(q, qd, 2.0 * math.pi * s / _STRIDE, 2.0 * math.pi * v / _STRIDE,
+                  v / self._speed, a / self._speed)
+        b1, db1 = _smoothstep(t, self.arrival_time, self.arrival_time + _WORK_BLEND)
+        b2, db2 = _smoothstep(t, self.walk_out_time - _WORK_BLEND, self.walk_out_time)
+        b, db = b1 - b2, db1 - db2
+        if b > 0.0:
+            _add_work(q, qd, t - self.arrival_time, b, db)
+        return q, qd
+
+
+class ReachIntoWorkspace(Script):
+    """Stands at ``position`` and reaches with one arm toward ``target`` and back.
+
+    The arm starts moving at ``start_time``, reaches full extension after ``reach_time`` s
+    (the trunk leaning ``torso_pitch`` forward), holds ``hold_time`` s and is back after
+    ``return_time`` s: joint-space minimum-jerk blends. At full reach the hand centre is on
+    ``target`` if it is within reach, otherwise on the line from the shoulder to it at
+    99.9 % of the arm length (``hand_position`` says where). ``heading`` defaults to facing
+    the target. ``height`` and ``floor_z`` must be those of the Human the script drives.
+    """
+
+    def __init__(self, position: Sequence[float] = (1.05, -0.1),
+                 target: Sequence[float] = (0.5, -0.1, 0.2), arm: str = "right",
+                 heading: float | None = None, start_time: float = 2.0, reach_time: float = 1.0,
+                 hold_time: float = 1.0, return_time: float = 1.0, torso_pitch: float = 0.3,
+                 height: float = 1.75, floor_z: float = FLOOR_Z) -> None:
+        x, y = _point(position, "position", 2)
+        goal = _point(target, "target", 3)
+        if arm not in _ARM:
+            raise ValueError(f"arm must be 'left' or 'right', got {arm!r}")
+        if heading is None:
+            heading = math.atan2(goal[1] - y, goal[0] - x)
+        _finite(heading, "heading")
+        _finite(start_time, "start_time")
+        _in_range(reach_time, "reach_time", 0.0, math.inf, "s")
+        _in_range(return_time, "return_time", 0.0, math.inf, "s")
+        _in_range(hold_time, "hold_time", 0.0, math.inf, "s", low_open=False)
+        if not (math.isfinite(torso_pitch) and 0.0 <= torso_pitch <= 1.0):
+            raise ValueError(f"torso_pitch must be in [0, 1] rad, got {torso_pitch!r}")
+        self._times = (start_time, start_time + reach_time, start_time + reach_time + hold_time,
+                       start_time + reach_time + hold_time + return_time)
+        self._rest = standing_pose(x, y, heading).tolist()
+        reach = list(self._rest)
+        reach[_I["torso_pitch"]] = torso_pitch
+        skeleton = Skeleton(height, floor_z)
+        i = _ARM[arm]
+        reach[i:i + 3] = _arm_ik(skeleton, reach, arm, goal)
+        self._delta = [r - s for r, s in zip(reach, self._rest)]
+        self.hand_position = skeleton.keypoints(reach)[KEYPOINT_INDEX[f"{arm}_hand"]]
+
+    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
+        t0, t1, t2, t3 = self._times
+        u1, du1 = _smoothstep(t, t0, t1)
+        u2, du2 = _smoothstep(t, t2, t3)
+        u, du = u1 - u2, du1 - du2
+        return ([r + u * d for r, d in zip(self._rest, self._delta)],
+                [du * d for d in self._delta])
+
+
+class RandomWalk(Script):
+    """Wanders inside a rectangle of the cell, facing the robot base, seeded by ``rng``.
+
+    x(t) = x_c + A_x sum_k w_k sin(omega_k t + phi_k) (and y alike): ``n_terms`` sinusoids per
+    axis with periods drawn from ``period_range``, random phases and weights w_k summing to
+    one, A = half the side of the rectangle: the torso never leaves ``x_range`` x
+    ``y_range``. If the bound sqrt((A_x sum w omega)^2 + (A_y sum w omega)^2) on the speed
+    exceeds ``max_speed``, time is slowed uniformly until it does not. The rectangle must
+    stay at least ``keep_out_radius`` from the robot base (the torso's centre never comes
+    closer). Random numbers are drawn at construction only, in a fixed order.
+    """
+
+    random = True
+
+    def __init__(self, rng: np.random.Generator, x_range: Sequence[float] = (1.1, 1.9),
+                 y_range: Sequence[float] = (-1.3, 1.1), keep_out_radius: float = 1.0,
+                 max_speed: float = MAX_SPEED, n_terms: int = 4,
+                 period_range: Sequence[float] = (4.0, 16.0)) -> None:
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
+        (x_lo, x_hi), (y_lo, y_hi) = _interval(x_range, "x_range"), _interval(y_range, "y_range")
+        p_lo, p_hi = _interval(period_range, "period_range", allow_equal=True)
+        if p_lo <= 0.0:
+            raise ValueError(f"period_range must be > 0 s, got {period_range!r}")
+        _in_range(keep_out_radius, "keep_out_radius", 0.0, math.inf, "m", low_open=False)
+        _in_range(max_speed, "max_speed", 0.0, MAX_SPEED, "m/s")
+        if not (isinstance(n_terms, Integral) and 1 <= n_terms <= 32):
+            raise ValueError(f"n_terms must be an int in [1, 32], got {n_terms!r}")
+        nearest = math.hypot(min(max(0.0, x_lo), x_hi), min(max(0.0, y_lo), y_hi))
+        if nearest < keep_out_radius:
+            raise ValueError(f"x_range x y_range comes {nearest:.3f} m from the robot base, "
+                             f"inside keep_out_radius {keep_out_radius}")
+        self._centre = (0.5 * (x_lo + x_hi), 0.5 * (y_lo + y_hi))
+        half = (0.5 * (x_hi - x_lo), 0.5 * (y_hi - y_lo))
+        omega = 2.0 * math.pi / rng.uniform(p_lo, p_hi, size=(2, n_terms))
+        phase = rng.uniform(0.0, 2.0 * math.pi, size=(2, n_terms))
+        weight = rng.uniform(0.2, 1.0, size=(2, n_terms))
+        amplitude = weight / weight.sum(axis=1, keepdims=True) * np.array(half)[:, None]
+        bound = math.hypot(*(amplitude * omega).sum(axis=1))
+        omega *= min(1.0, max_speed / bound)
+        self._terms = [list(zip(amplitude[i].tolist(), omega[i].tolist(), phase[i].tolist()))
+                       for i in range(2)]
+        cx, cy = self._centre
+        self._base_heading = math.atan2(cy, cx) + math.pi
+
+    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
+        q, qd = [0.0] * POSE_SIZE, [0.0] * POSE_SIZE
+        acc = [0.0, 0.0]
+        for i in range(2):
+            p, v = self._centre[i], 0.0
+            for amp, w, ph in self._terms[i]:
+                s, c = math.sin(w * t + ph), math.cos(w * t + ph)
+                p += amp * s
+                v += amp * w * c
+                acc[i] -= amp * w * w * s
+            q[i], qd[i] = p, v
+        x, y, vx, vy = q[0], q[1], qd[0], qd[1]
+        cx, cy = self._centre
+        # facing the base; the angle of (x, y) relative to the rectangle's centre never wraps
+        q[2] = self._base_heading + math.atan2(cx * y - cy * x, cx * x + cy * y)
+        qd[2] = (x * vy - y * vx) / (x * x + y * y)
+        n2 = _NOMINAL_SPEED * _NOMINAL_SPEED
+        rate = 2.0 * math.pi * _NOMINAL_SPEED / _STRIDE
+        _add_gait(q, qd, rate * t, rate, (vx * vx + vy * vy) / n2,
+                  2.0 * (vx * acc[0] + vy * acc[1]) / n2)
+        return q, qd
+
+
+SCRIPTS: dict[str, type[Script]] = {
+    "static": Static,
+    "walk_in_and_leave": WalkInAndLeave,
+    "reach_into_workspace": ReachIntoWorkspace,
+    "random_walk": RandomWalk,
+}
+
+
+def make_script(name: str, rng: np.random.Generator | None = None, **params) -> Script:
+    """The script ``name`` of SCRIPTS with keyword ``params``.
+
+    ``rng`` (the env's ``np_random``) is required by ``random_walk`` and ignored by the
+    deterministic scripts.
+    """
+    if name not in SCRIPTS:
+        raise ValueError(f"unknown script {name!r}; known scripts: {', '.join(SCRIPTS)}")
+    cls = SCRIPTS[name]
+    return cls(rng, **params) if cls.random else cls(**params)
+
+
+class _Leg:
+    """A straight walk from p0 to p1 with raised-cosine speed ramps."""
+
+    def __init__(self, p0: tuple[float, float], p1: tuple[float, float], speed: float,
+                 ramp: float, name: str) -> None:
+        self.length = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+        if self.length < speed * ramp:
+            raise ValueError(f"{name} must be at least speed * ramp = {speed * ramp:.3f} m from "
+                             f"work_position, got {self.length:.3f} m")
+        self.x0, self.y0 = p0
+        self.ux, self.uy = (p1[0] - p0[0]) / self.length, (p1[1] - p0[1]) / self.length
+        self.speed, self.ramp = speed, ramp
+        self.duration = self.length / speed + ramp
+
+    def travel(self, tau: float) -> tuple[float, float, float]:
+        """Distance, speed and acceleration ``tau`` s after setting off."""
+        v, r, T = self.speed, self.ramp, self.duration
+        if tau <= 0.0:
+            return 0.0, 0.0, 0.0
+        if tau >= T:
+            return self.length, 0.0, 0.0
+        if tau < r:
+            w = math.pi * tau / r
+            return 0.5 * v * (tau - r / math.pi * math.sin(w)), 0.5 * v * (1.0 - math.cos(w)), \
+                0.5 * v * math.pi / r * math.sin(w)
+        if tau <= T - r:
+            return v * (tau - 0.5 * r), v, 0.0
+        sigma = T - tau
+        w = math.pi * sigma / r
+        return self.length - 0.5 * v * (sigma - r / math.pi * math.sin(w)), \
+            0.5 * v * (1.0 - math.cos(w)), -0.5 * v * math.pi / r * math.sin(w)
+
+    def time_to(self, distance: float) -> float:
+        """When the walk has covered ``distance`` (bisection on the monotone travel)."""
+        lo, hi = 0.0, self.duration
+        for _ in range(100):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self.travel(mid)[0] < distance else (lo, mid)
+        return 0.5 * (lo + hi)
+
+
+def _cross(leg: _Leg, radius: float) -> float:
+    """Distance along ``leg`` at which it crosses the circle |p| = radius (exactly once)."""
+    # |p0 + s u|^2 = r^2: s^2 + 2 b s + c = 0
+    b = leg.x0 * leg.ux + leg.y0 * leg.uy
+    c = leg.x0 * leg.x0 + leg.y0 * leg.y0 - radius * radius
+    root = math.sqrt(b * b - c)
+    return -b - root if c > 0.0 else -b + root
+
+
+def _smoothstep(t: float, t0: float, t1: float) -> tuple[float, float]:
+    """Minimum-jerk 0 -> 1 over [t0, t1] and its derivative."""
+    if t <= t0:
+        return 0.0, 0.0
+    if t >= t1:
+        return 1.0, 0.0
+    d = t1 - t0
+    u = (t - t0) / d
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (1.0 - u) ** 2 / d
+
+
+def _add_gait(q: list[float], qd: list[float], phase: float, phase_rate: float, m: float,
+              m_rate: float) -> None:
+    """Add leg and arm swing at gait ``phase``, scaled by ``m`` (1 at the nominal speed)."""
+    s, c = math.sin(phase), math.cos(phase)
+    terms = (  # (pose index, angle / m, d(angle / m) / d(phase))
+        (_I["left_hip"], _HIP_SWING * s, _HIP_SWING * c),
+        (_I["right_hip"], -_HIP_SWING * s, -_HIP_SWING * c),
+        (_I["left_knee"], 0.5 * _KNEE_FLEX * (1.0 + c), -0.5 * _KNEE_FLEX * s),
+        (_I["right_knee"], 0.5 * _KNEE_FLEX * (1.0 - c), 0.5 * _KNEE_FLEX * s),
+        (_I["left_shoulder_elevation"], -_ARM_SWING * s, -_ARM_SWING * c),
+        (_I["right_shoulder_elevation"], _ARM_SWING * s, _ARM_SWING * c),
+        (_I["left_elbow"], _WALK_ELBOW, 0.0),
+        (_I["right_elbow"], _WALK_ELBOW, 0.0),
+    )
+    for i, f, df in terms:
+        q[i] += m * f
+        qd[i] += m_rate * f + m * df * phase_rate
+
+
+def _add_work(q: list[float], qd: list[float], tau: float, b: float, db: float) -> None:
+    """Add the work posture and arm motion ``tau`` s into the work, blended in by ``b``."""
+    q[_I["torso_pitch"]] += b * _WORK_PITCH
+    qd[_I["torso_pitch"]] += db * _WORK_PITCH
+    for first, shift in ((_ARM["left"], 0.0), (_ARM["right"], 0.5 * math.pi)):
+        for j, (centre, amp, w, ph) in enumerate(_WORK_ARM):
+            angle = centre + amp * math.sin(w * tau + ph + shift)
+            rate = amp * w * math.cos(w * tau + ph + shift)
+            q[first + j] += b * angle
+            qd[first + j] += db * angle + b * rate
+
+
+def _arm_ik(skeleton: Skeleton, pose: list[float], arm: str, goal: tuple[float, ...]
+            ) -> tuple[float, float, float]:
+    """(azimuth, elevation, elbow) putting the hand centre on ``goal`` (or toward it)."""
+    kp = skeleton.keypoints(pose)
+    shoulder = kp[KEYPOINT_INDEX[f"{arm}_shoulder"]]
+    heading, pitch = pose[_I["heading"]], pose[_I["torso_pitch"]]
+    ch, sh, cp, sp = math.cos(heading), math.sin(heading), math.cos(pitch), math.sin(pitch)
+    d = np.asarray(goal) - shoulder
+    forward = d @ np.array([cp * ch, cp * sh, -sp])
+    left = d @ np.array([-sh, ch, 0.0])
+    up = d @ np.array([sp * ch, sp * sh, cp])
+    outward = left if arm == "left" else -left
+    dims = skeleton.dims
+    l1, l2 = dims.length("upper_arm"), dims.length("forearm") + 0.5 * dims.length("hand")
+    rho = math.hypot(forward, outward)
+    dist = min(math.hypot(rho, up), 0.999 * (l1 + l2))
+    dist = max(dist, abs(l1 - l2) + 1e-6)
+    elbow = math.acos(max(-1.0, min(1.0, (dist * dist - l1 * l1 - l2 * l2) / (2.0 * l1 * l2))))
+    beta = math.atan2(rho, -up)  # direction to the goal, from hanging down
+    elevation = beta - math.atan2(l2 * math.sin(elbow), l1 + l2 * math.cos(elbow))
+    return math.atan2(outward, forward), elevation, elbow
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def _finite(value: float, name: str) -> None:
+    if not (isinstance(value, Real) and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+
+
+def _in_range(value: float, name: str, low: float, high: float, unit: str,
+              low_open: bool = True) -> None:
+    ok = isinstance(value, Real) and math.isfinite(value) and value <= high and (
+        value > low if low_open else value >= low)
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise ValueError(f"{name} must be in {bracket}{low}, {high}] {unit}, got {value!r}")
+
+
+def _point(value: Sequence[float], name: str, size: int) -> tuple[float, ...]:
+    try:
+        point = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        point = ()
+    if len(point) != size or not all(math.isfinite(v) for v in point):
+        raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
+    return point
+
+
+def _interval(value: Sequence[float], name: str, allow_equal: bool = False) -> tuple[float, float]:
+    lo, hi = _point(value, name, 2)
+    if not (lo < hi or (allow_equal and lo == hi)):
+        raise ValueError(f"{name} must be (low, high) with low < high, got {value!r}")
+    return lo, hi
