@@ -1,0 +1,225 @@
+"""Per-episode benchmark metrics from recorded per-step arrays, and their aggregation over seeds.
+
+Pure NumPy: nothing here touches PyBullet or Gymnasium. Arrays named "per step" have one
+entry per env step (k,); arrays named "per state" have one more, the reset state first (k + 1,).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dfgym.iso15066 import (REGIONS, TRANSIENT_NOT_PERMITTED, SeparationParams,
+                            max_relative_speed, protective_separation)
+
+
+def _array(name: str, values, ndim: int = 1) -> np.ndarray:
+    x = np.asarray(values, dtype=np.float64)
+    if x.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {x.shape}")
+    if np.isnan(x).any():
+        raise ValueError(f"{name} must not contain NaN")
+    return x
+
+
+def _dt(dt: float) -> float:
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+    return float(dt)
+
+
+# ----------------------------------------------------------------------------------- task
+def success(is_success: Sequence[bool]) -> bool:
+    """Whether the task succeeded at any step."""
+    return bool(np.any(np.asarray(is_success, dtype=bool)))
+
+
+def time_to_goal(is_success: Sequence[bool], dt: float) -> float:
+    """Time (s) of the first successful step (step i ends at (i + 1) dt); NaN if none."""
+    hits = np.flatnonzero(np.asarray(is_success, dtype=bool))
+    return float((hits[0] + 1) * _dt(dt)) if hits.size else math.nan
+
+
+def final_error(task_error: Sequence[float]) -> float:
+    """Task error (m) after the last step."""
+    x = _array("task_error", task_error)
+    if x.size == 0:
+        raise ValueError("task_error must not be empty")
+    return float(x[-1])
+
+
+def path_length(positions) -> float:
+    """Length (m) of the polyline through the end-effector positions (per state, (k + 1, 3))."""
+    x = _array("positions", positions, ndim=2)
+    return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
+
+
+# --------------------------------------------------------------------------------- safety
+def min_distance(distances: Sequence[float]) -> float:
+    """Smallest separation (m) over the episode (negative: penetration)."""
+    x = _array("distances", distances)
+    if x.size == 0:
+        raise ValueError("distances must not be empty")
+    return float(x.min())
+
+
+def collision_steps(in_collision: Sequence[float]) -> int:
+    """Number of steps with a collision flag set (nonzero)."""
+    return int(np.count_nonzero(_array("in_collision", in_collision)))
+
+
+def peak(values: Sequence[float]) -> float:
+    """Largest value (0 for an empty series)."""
+    x = _array("values", values)
+    return float(x.max()) if x.size else 0.0
+
+
+def time_integral(values: Sequence[float], dt: float) -> float:
+    """Rectangle-rule integral dt * sum(values) of a per-step series (as the env's cost)."""
+    return float(_dt(dt) * _array("values", values).sum())
+
+
+@dataclass(frozen=True)
+class PflResult:
+    """ISO/TS 15066 power-and-force-limiting check of an episode's human contacts.
+
+    contacts: contact points checked; violation_steps: steps with at least one violating
+    contact (faster than the region's transient v_rel,max, or on a region where transient
+    contact is not permitted); head_contacts: contact points on such regions;
+    worst_ratio: largest v_rel / v_rel,max over permitted regions (0 without contacts).
+    """
+
+    contacts: int
+    violation_steps: int
+    head_contacts: int
+    worst_ratio: float
+
+
+def pfl_check(steps: Sequence[int], regions: Sequence[str], speeds: Sequence[float], m_r: float) -> PflResult:
+    """Check each contact's relative speed (m/s) against its region's v_rel,max.
+
+    steps, regions, speeds: one entry per contact point (its step index, its body region in
+    ``iso15066.REGIONS``, its relative speed); m_r: the robot's effective mass (kg).
+    """
+    speeds = _array("speeds", speeds)
+    steps = np.asarray(steps, dtype=np.int64)
+    if not (len(steps) == len(regions) == len(speeds)):
+        raise ValueError(f"steps, regions and speeds must have one entry per contact, "
+                         f"got {len(steps)}, {len(regions)}, {len(speeds)}")
+    unknown = sorted(set(regions) - set(REGIONS))
+    if unknown:
+        raise ValueError(f"regions must be ISO/TS 15066 regions {sorted(REGIONS)}, got {unknown}")
+    limits = {region: max_relative_speed(region, m_r) for region in set(regions)}
+    head = np.array([r in TRANSIENT_NOT_PERMITTED for r in regions], dtype=bool)
+    v_max = np.array([limits[r] for r in regions], dtype=np.float64)
+    violating = head | (speeds > v_max)
+    ratios = speeds[~head] / v_max[~head]
+    return PflResult(
+        contacts=len(speeds),
+        violation_steps=int(np.unique(steps[violating]).size),
+        head_contacts=int(head.sum()),
+        worst_ratio=float(ratios.max()) if ratios.size else 0.0,
+    )
+
+
+def time_below_separation(distances: Sequence[float], robot_speeds: Sequence[float], dt: float,
+                          params: SeparationParams = SeparationParams()) -> float:
+    """Time (s) with separation below the protective separation distance S_p(v_r).
+
+    distances: robot-human separation (m) and robot_speeds: the robot's speed (m/s), per
+    step; each step below S_p counts dt.
+    """
+    d = _array("distances", distances)
+    v = _array("robot_speeds", robot_speeds)
+    if d.shape != v.shape:
+        raise ValueError(f"distances and robot_speeds must have the same shape, got {d.shape} and {v.shape}")
+    return float(_dt(dt) * np.count_nonzero(d < protective_separation(v, params)))
+
+
+# --------------------------------------------------------------------------------- theory
+def max_storage_increase(storage: Sequence[float]) -> float:
+    """Largest one-step increase V(t_i+1) - V(t_i) of the storage function (eq 10), per state."""
+    v = _array("storage", storage)
+    if v.size < 2:
+        raise ValueError("storage must have at least two states")
+    return float(np.diff(v).max())
+
+
+def passivity_slack(storage: Sequence[float], power: Sequence[float], dt: float) -> float:
+    """Worst violation (J) of inequality (13): max over t0 <= t of V(t) - V(t0) - int qd^T T_ext.
+
+    storage: V per state; power: qd^T T_ext per state, integrated by the trapezoidal rule.
+    0 when (13) holds along the whole trajectory (t = t0 gives 0).
+    """
+    v = _array("storage", storage)
+    w = _array("power", power)
+    if v.shape != w.shape or v.size < 1:
+        raise ValueError(f"storage and power must be non-empty and of the same shape, got {v.shape} and {w.shape}")
+    work = np.concatenate([[0.0], np.cumsum(0.5 * _dt(dt) * (w[1:] + w[:-1]))])
+    s = v - work
+    return float((s - np.minimum.accumulate(s)).max())
+
+
+# ----------------------------------------------------------------------------------- cost
+def compute_time(seconds: Sequence[float]) -> tuple[float, float]:
+    """Median and worst controller compute time per step (s)."""
+    x = _array("seconds", seconds)
+    if x.size == 0:
+        return math.nan, math.nan
+    return float(np.median(x)), float(x.max())
+
+
+# ---------------------------------------------------------------------------- aggregation
+# Two-sided 95% Student t quantiles t_{0.975, df} (df = 1..30, then 40, 60, 120, infinity).
+_T975 = {
+    1: 12.7062, 2: 4.3027, 3: 3.1824, 4: 2.7764, 5: 2.5706, 6: 2.4469, 7: 2.3646, 8: 2.3060,
+    9: 2.2622, 10: 2.2281, 11: 2.2010, 12: 2.1788, 13: 2.1604, 14: 2.1448, 15: 2.1314,
+    16: 2.1199, 17: 2.1098, 18: 2.1009, 19: 2.0930, 20: 2.0860, 21: 2.0796, 22: 2.0739,
+    23: 2.0687, 24: 2.0639, 25: 2.0595, 26: 2.0555, 27: 2.0518, 28: 2.0484, 29: 2.0452,
+    30: 2.0423, 40: 2.0211, 60: 2.0003, 120: 1.9799,
+}
+_Z975 = 1.959964
+
+
+def t_quantile_975(df: int) -> float:
+    """t_{0.975} of Student's t with df degrees of freedom (table; linear in 1/df between rows)."""
+    if int(df) != df or df < 1:
+        raise ValueError(f"df must be an integer >= 1, got {df!r}")
+    df = int(df)
+    if df in _T975:
+        return _T975[df]
+    rows = sorted(_T975) + [math.inf]
+    hi = next(r for r in rows if r > df)
+    lo = max(r for r in rows if r < df)
+    t_lo, t_hi = _T975[lo], _T975.get(hi, _Z975)
+    x, x_lo, x_hi = 1.0 / df, 1.0 / lo, 0.0 if hi == math.inf else 1.0 / hi
+    return t_hi + (t_lo - t_hi) * (x - x_hi) / (x_lo - x_hi)
+
+
+@dataclass(frozen=True)
+class Interval:
+    """Mean and 95% t interval half-width of the finite values of a sample; n counts them."""
+
+    mean: float
+    half_width: float
+    n: int
+
+
+def mean_interval(values: Sequence[float]) -> Interval:
+    """Mean and 95% confidence half-width (Student t) of the finite values.
+
+    NaN entries (e.g. no time to goal when the task failed) are left out; n says how many
+    remain. Half-width is NaN below two values.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    if n == 0:
+        return Interval(math.nan, math.nan, 0)
+    mean = float(x.mean())
+    if n == 1:
+        return Interval(mean, math.nan, 1)
+    return Interval(mean, t_quantile_975(n - 1) * float(x.std(ddof=1)) / math.sqrt(n), n)

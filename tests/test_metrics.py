@@ -1,0 +1,169 @@
+"""Metric functions and ISO/TS 15066 formulas against hand-computed cases."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dfgym import iso15066, metrics
+from dfgym.iso15066 import SeparationParams
+
+
+# ------------------------------------------------------------------------------ ISO/TS 15066
+def test_region_table_units():
+    chest = iso15066.REGIONS["chest"]
+    assert (chest.f_max, chest.p_max, chest.k, chest.m_h) == (140, 120e4, 25e3, 40)
+    assert len(iso15066.REGIONS) == 12
+
+
+def test_max_relative_speed_by_hand():
+    # chest against the IRB-140's moving mass 71.6 kg: m_R = 35.8, mu = 40*35.8/75.8 = 18.8918 kg,
+    # v = 2 * 140 N / sqrt(18.8918 kg * 25000 N/m) = 280 / 687.24 = 0.40743 m/s
+    m_r = iso15066.robot_effective_mass(71.6)
+    assert m_r == pytest.approx(35.8)
+    assert iso15066.reduced_mass(40, m_r) == pytest.approx(18.8918, abs=1e-4)
+    assert iso15066.max_relative_speed("chest", m_r) == pytest.approx(0.40743, abs=1e-5)
+    # quasi-static: half of it
+    assert iso15066.max_relative_speed("chest", m_r, transient=False) == pytest.approx(0.203715, abs=1e-5)
+    # hands against 10 kg (M = 16, m_L = 2): mu = 6/10.6 = 0.566038, v = 280 / sqrt(0.566038 * 75000) = 1.35896
+    assert iso15066.max_relative_speed("hands/fingers", iso15066.robot_effective_mass(16, 2)) == pytest.approx(1.35896, abs=1e-5)
+    assert iso15066.max_relative_speed("skull/forehead", m_r) == 0.0
+    assert iso15066.max_relative_speed("face", m_r) == 0.0
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: iso15066.max_relative_speed("elbow", 10.0), "region"),
+    (lambda: iso15066.robot_effective_mass(-1.0), "moving_mass"),
+    (lambda: iso15066.robot_effective_mass(10.0, math.nan), "payload"),
+    (lambda: SeparationParams(a=0.0), "a"),
+])
+def test_iso_bad_input_names_argument(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
+
+
+def test_protective_separation_by_hand():
+    params = SeparationParams(t_r=0.1, a=5.0, c=0.1, z_d=0.05, z_r=0.01, v_h=1.6)
+    # v_r = 0: S_h = 1.6 * 0.1 = 0.16, + 0.16 allowances = 0.32
+    # v_r = 1: S_h = 1.6 * (0.1 + 0.2) = 0.48, S_r = 0.1, S_s = 0.1, + 0.16 = 0.84
+    np.testing.assert_allclose(iso15066.protective_separation([0.0, 1.0], params), [0.32, 0.84])
+
+
+@pytest.mark.parametrize("d", [0.5, 0.84, 1.5, 3.0])
+def test_max_robot_speed_solves_separation(d):
+    v = iso15066.max_robot_speed(d)
+    assert v > 0.0
+    assert iso15066.protective_separation(v) == pytest.approx(d, rel=1e-12)
+
+
+def test_max_robot_speed_zero_when_too_close():
+    assert iso15066.max_robot_speed(0.2) == 0.0
+
+
+# ------------------------------------------------------------------------------ task metrics
+def test_task_metrics_by_hand():
+    flags = [False, False, True, True]
+    assert metrics.success(flags) and not metrics.success([False, False])
+    assert metrics.time_to_goal(flags, 0.004) == pytest.approx(0.012)
+    assert math.isnan(metrics.time_to_goal([False] * 3, 0.004))
+    assert metrics.final_error([0.5, 0.2, 0.01]) == 0.01
+    # 3-4-5 triangle, then 12 m up
+    assert metrics.path_length([[0, 0, 0], [3, 4, 0], [3, 4, 12]]) == pytest.approx(17.0)
+    assert metrics.path_length([[1, 2, 3]]) == 0.0
+
+
+# ---------------------------------------------------------------------------- safety metrics
+def test_distance_collision_force_field_by_hand():
+    assert metrics.min_distance([0.5, 0.3, -0.01, 0.2]) == -0.01
+    assert metrics.collision_steps([0, 1, 1, 0, 1]) == 3
+    assert metrics.peak([3.0, 7.5, 1.0]) == 7.5 and metrics.peak([]) == 0.0
+    assert metrics.time_integral([1.0, 2.0, 3.0], 0.5) == pytest.approx(3.0)
+
+
+def test_pfl_known_contact_speed():
+    m_r = 35.8  # chest limit 0.40743 m/s (test_max_relative_speed_by_hand)
+    result = metrics.pfl_check(steps=[4, 4, 9], regions=["chest", "chest", "chest"], speeds=[0.3, 0.1, 0.5], m_r=m_r)
+    assert result.contacts == 3 and result.head_contacts == 0
+    assert result.violation_steps == 1  # step 9 only
+    assert result.worst_ratio == pytest.approx(0.5 / 0.40743, abs=1e-4)
+    slow = metrics.pfl_check([1, 2], ["chest", "chest"], [0.3, 0.2], m_r)
+    assert slow.violation_steps == 0 and slow.worst_ratio == pytest.approx(0.3 / 0.40743, abs=1e-4)
+
+
+def test_pfl_head_contact_always_violates():
+    result = metrics.pfl_check([3, 3, 5], ["skull/forehead", "chest", "face"], [0.0, 0.1, 0.0], m_r=35.8)
+    assert result.head_contacts == 2 and result.violation_steps == 2
+    assert result.worst_ratio == pytest.approx(0.1 / 0.40743, abs=1e-4)
+    empty = metrics.pfl_check([], [], [], m_r=35.8)
+    assert empty == metrics.PflResult(0, 0, 0, 0.0)
+
+
+def test_pfl_bad_input():
+    with pytest.raises(ValueError, match="regions"):
+        metrics.pfl_check([0], ["tail"], [0.1], 10.0)
+    with pytest.raises(ValueError, match="steps, regions and speeds"):
+        metrics.pfl_check([0, 1], ["chest"], [0.1], 10.0)
+
+
+def test_time_below_separation_known_series():
+    params = SeparationParams(t_r=0.1, a=5.0, c=0.1, z_d=0.05, z_r=0.01, v_h=1.6)
+    # S_p = 0.32 at rest, 0.84 at 1 m/s: steps 2 (0.3 < 0.32) and 4 (0.8 < 0.84) are below
+    d = [1.0, 0.5, 0.3, 0.9, 0.8]
+    v = [1.0, 0.0, 0.0, 1.0, 1.0]
+    assert metrics.time_below_separation(d, v, 0.01, params) == pytest.approx(0.02)
+    with pytest.raises(ValueError, match="same shape"):
+        metrics.time_below_separation(d, v[:2], 0.01, params)
+
+
+# ---------------------------------------------------------------------------- theory metrics
+def test_storage_increase_known_trajectory():
+    v = [5.0, 4.0, 4.5, 3.0, 3.2]
+    assert metrics.max_storage_increase(v) == pytest.approx(0.5)
+    assert metrics.max_storage_increase([3.0, 2.0, 1.0]) == pytest.approx(-1.0)
+    # no external power: the worst window rise is 4.0 -> 4.5
+    assert metrics.passivity_slack(v, np.zeros(5), 0.1) == pytest.approx(0.5)
+    assert metrics.passivity_slack([3.0, 2.0, 1.0], np.zeros(3), 0.1) == 0.0
+
+
+def test_passivity_slack_with_external_power():
+    # 10 W for 0.1 s steps injects 1 J per step
+    power = np.full(4, 10.0)
+    assert metrics.passivity_slack([0.0, 1.0, 2.0, 3.0], power, 0.1) == pytest.approx(0.0, abs=1e-12)
+    # 0.5 J more than injected in the first step, then exactly the injected energy is lost again
+    assert metrics.passivity_slack([0.0, 1.5, 2.0, 3.0], power, 0.1) == pytest.approx(0.5)
+    # trapezoidal rule: power ramps 0 -> 10 W over one 0.2 s step = 1 J
+    assert metrics.passivity_slack([0.0, 1.25], [0.0, 10.0], 0.2) == pytest.approx(0.25)
+
+
+def test_theory_bad_input():
+    with pytest.raises(ValueError, match="storage"):
+        metrics.max_storage_increase([1.0])
+    with pytest.raises(ValueError, match="dt"):
+        metrics.passivity_slack([1.0, 2.0], [0.0, 0.0], 0.0)
+    with pytest.raises(ValueError, match="storage"):
+        metrics.passivity_slack([1.0, math.nan], [0.0, 0.0], 0.1)
+
+
+def test_compute_time():
+    assert metrics.compute_time([3e-5, 1e-5, 2e-5, 9e-5]) == (pytest.approx(2.5e-5), 9e-5)
+    assert all(math.isnan(x) for x in metrics.compute_time([]))
+
+
+# ------------------------------------------------------------------------------- aggregation
+def test_t_quantiles_match_scipy():
+    stats = pytest.importorskip("scipy.stats")
+    for df in [1, 2, 5, 10, 29, 30, 35, 50, 90, 200, 10_000]:
+        assert metrics.t_quantile_975(df) == pytest.approx(stats.t.ppf(0.975, df), abs=2e-3), df
+
+
+def test_mean_interval_by_hand():
+    # mean 2, sample sd 1, t_{0.975,2} = 4.3027: half-width 4.3027 / sqrt(3) = 2.48417
+    ci = metrics.mean_interval([1.0, 2.0, 3.0])
+    assert (ci.mean, ci.n) == (2.0, 3) and ci.half_width == pytest.approx(2.48417, abs=1e-5)
+    ci = metrics.mean_interval([1.0, math.nan, 3.0])
+    assert (ci.mean, ci.n) == (2.0, 2) and ci.half_width == pytest.approx(12.7062 * math.sqrt(2) / math.sqrt(2))
+    one = metrics.mean_interval([4.0])
+    assert one.mean == 4.0 and math.isnan(one.half_width)
+    assert metrics.mean_interval([]).n == 0
+    with pytest.raises(ValueError, match="df"):
+        metrics.t_quantile_975(0)
