@@ -10,7 +10,10 @@ Anything else is reachable through :attr:`World.client`.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -29,6 +32,20 @@ _GREY = (0.6, 0.6, 0.6, 1.0)
 def _check_positive(name: str, value: float) -> None:
     if not (math.isfinite(value) and value > 0.0):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence writes to file descriptor 1 (C code bypasses sys.stdout)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 class ContactForce(NamedTuple):
@@ -56,7 +73,8 @@ class World:
     def __init__(self, timestep: float, gui: bool = False) -> None:
         _check_positive("timestep", timestep)
         self.timestep = float(timestep)
-        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        with _quiet_stdout():  # PyBullet's C code prints "argv[0]=" on connect
+            self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.id: int = self.client._client
         self.client.setGravity(*GRAVITY)
         self.client.setPhysicsEngineParameter(
