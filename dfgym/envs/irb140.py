@@ -1,0 +1,204 @@
+"""Sections 5-6: the ABB IRB-140 beside a table and a scripted human, position-controlled.
+
+The cell (world frame = robot base frame): the robot stands on a pedestal as high as the
+table, whose top is the plane z = 0 (x in [0.3, 0.9] m, y in [-0.8, 0.6] m); the floor is at
+z = ``FLOOR_Z``. The human walks and works on the floor (``dfgym.sim.human``); its six points
+of interest (upper arms, forearms, torso, head; section 6) are the danger-field points.
+
+Control (Fig. 4): the action, normalised by ``action_scale`` (rad/s^2), is a joint-acceleration
+reference. Every 4 ms the env integrates it into velocity and position references, clipped
+to the joint speed and position limits, which PyBullet's joint position/velocity loops
+track. ``wrench`` is the wrist force/torque sensor: the contact force and torque on the
+flange and tool, about the flange origin, in world axes (gravity-free, as a biased sensor).
+
+``IRB140Reach-v0``: reach a random reachable pose (position + orientation) drawn from the
+seed, with the human on a seeded script. Success: position error below
+``POSITION_TOLERANCE`` and orientation error below ``ORIENTATION_TOLERANCE``.
+
+``IRB140Cycle-v0``: the experiment of section 6: back and forth between ``CYCLE_GOALS`` four
+times, the tool pointing down; the human walks in at about 7 s and leaves at about 33 s; a
+soft balloon (compliant contact) is put on the table at the first goal at the start of the
+third repetition. A leg ends when its goal is reached or after ``LEG_TIMEOUT`` s; the episode
+ends after the eighth leg. ``info["cycles"]`` counts completed repetitions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+from gymnasium.utils import EzPickle
+
+from dfgym.danger_field import DangerFieldParams
+from dfgym.envs.core import DangerFieldEnv
+from dfgym.scenarios import DEFAULT_EPS
+from dfgym.sim.human import Human
+from dfgym.sim.human_scripts import FLOOR_Z, make_script
+
+CONTROL_DT = 0.004
+"""Control and physics period (s), as the 4 ms loop of section 6."""
+ACCELERATION_SCALE = 40.0
+"""Joint acceleration (rad/s^2) of a unit action."""
+POSITION_TOLERANCE = 0.01
+ORIENTATION_TOLERANCE = 0.05
+CYCLE_GOALS = ((0.5, -0.4, 0.2), (0.5, 0.2, 0.2))
+"""The two goal positions (m) of section 6; the tool points down at both."""
+DOWN = (0.0, 1.0, 0.0, 0.0)
+"""Tool-down orientation, (x, y, z, w): half a turn about y (tool0's z axis along -z)."""
+CYCLE_START = (0.3805, 0.8507, 0.1724, 0.0, 0.5477, 0.3805)
+"""Joint configuration with the tool at the second goal, pointing down (by Pinocchio IK)."""
+REPETITIONS = 4
+LEG_TIMEOUT = 8.0
+"""A leg of the cycle ends after this long (s) even if its goal is not reached (contact)."""
+BALLOON_RADIUS = 0.13
+BALLOON_STIFFNESS = 400.0
+"""Contact stiffness (N/m) of the balloon, and its damping below (N s/m)."""
+BALLOON_DAMPING = 20.0
+_TABLE = dict(half_extents=(0.3, 0.7, 0.375), position=(0.6, -0.1, -0.375))
+_PEDESTAL = dict(half_extents=(0.2, 0.2, 0.37), position=(0.0, 0.0, -0.38))
+_AWAY = (0.0, 0.0, -20.0)  # where the balloon waits until it is placed
+BALLOON_POSITION = (CYCLE_GOALS[0][0], CYCLE_GOALS[0][1], BALLOON_RADIUS)
+"""On the table under the first goal: its top is 6 cm above the goal, so the tool presses it."""
+
+
+def quaternion_error(q: np.ndarray, q_goal: np.ndarray) -> float:
+    """Angle (rad) between two unit quaternions (x, y, z, w)."""
+    return float(2.0 * np.arccos(min(1.0, abs(float(np.dot(q, q_goal))))))
+
+
+class IRB140Env(DangerFieldEnv, EzPickle):
+    """The IRB-140 cell with a scripted human: ``task="reach"`` or ``task="cycle"``."""
+
+    def __init__(
+        self,
+        task: str = "reach",
+        human_script: str | None = None,
+        human_params: dict | None = None,
+        eps: float = DEFAULT_EPS,
+        acceleration_scale: float = ACCELERATION_SCALE,
+        render_mode: str | None = None,
+    ) -> None:
+        if task not in ("reach", "cycle"):
+            raise ValueError(f"task must be 'reach' or 'cycle', got {task!r}")
+        if human_script is None:
+            human_script = "walk_in_and_leave" if task == "cycle" else "random_walk"
+        if not (np.isfinite(acceleration_scale) and acceleration_scale > 0):
+            raise ValueError(f"acceleration_scale must be > 0, got {acceleration_scale!r}")
+        EzPickle.__init__(self, task, human_script, human_params, eps, acceleration_scale, render_mode)
+        self.task = task
+        self.human_script = human_script
+        self.human_params = dict(human_params or {})
+        make_script(human_script, np.random.default_rng(0), **self.human_params)  # validate early
+        super().__init__(
+            robot="irb140", control_mode="acceleration", physics_dt=CONTROL_DT, substeps=1,
+            action_scale=np.full(6, float(acceleration_scale)),
+            danger_field_params=DangerFieldParams(eps=eps), goal_dim=7, n_points=6,
+            render_mode=render_mode, wrist_sensor=True,
+        )
+        self._sensor_links = {j for j in self.arm.links if j >= self.arm.joints[-1]}
+        self.goal = np.array([*CYCLE_GOALS[0], *DOWN])
+
+    def _build_scene(self) -> None:
+        world = self.world
+        self._table = world.create_box(rgba=(0.55, 0.45, 0.35, 1.0), **_TABLE)
+        self._pedestal = world.create_box(rgba=(0.3, 0.3, 0.3, 1.0), **_PEDESTAL)
+        self.human = Human(world, floor_z=FLOOR_Z)
+        self._collision_bodies += [self._table, *self.human.body_ids]
+        self._distance_bodies += list(self.human.body_ids)
+        self._balloon = world.create_sphere(BALLOON_RADIUS, _AWAY, rgba=(0.9, 0.1, 0.1, 0.8))
+        p.changeDynamics(self._balloon, -1, contactStiffness=BALLOON_STIFFNESS,
+                         contactDamping=BALLOON_DAMPING, physicsClientId=self._cid)
+        self._goal_marker = world.create_marker(0.02, CYCLE_GOALS[0], rgba=(0.1, 0.8, 0.2, 0.6))
+
+    def _begin_episode(self, options: dict | None) -> np.ndarray:
+        rng = self.np_random
+        self._script = make_script(self.human_script, rng, **self.human_params)
+        if self.task == "cycle":
+            self._leg, self._leg_start, self.goals_reached = 0, 0.0, 0
+            q0 = np.array(CYCLE_START)
+            self._set_goal(np.array([*CYCLE_GOALS[0], *DOWN]))
+        else:
+            q0, goal = self._random_reach(rng)
+            self._set_goal(goal)
+        self._q_ref, self._qd_ref = q0.copy(), np.zeros(6)
+        return q0
+
+    def _random_reach(self, rng) -> tuple[np.ndarray, np.ndarray]:
+        """A start near CYCLE_START and a goal pose reachable above the table, away from both."""
+        model = self.robot_model
+        q0 = np.array(CYCLE_START) + rng.uniform(-0.2, 0.2, size=6)
+        while True:
+            q = rng.uniform(model.q_lower, model.q_upper) * [0.5, 0.6, 0.6, 0.5, 0.7, 0.5]
+            kin = model.kinematics(q)
+            x, y, z = kin.ee_position
+            if 0.05 < z < 0.6 and 0.3 < np.hypot(x, y) < 0.75 and kin.a[1:, 2].min() > 0.05 and x > 0.1:
+                return q0, np.array([x, y, z, *rotation_quaternion(kin.ee_rotation)])
+
+    def _set_goal(self, goal: np.ndarray) -> None:
+        self.goal = goal
+        p.resetBasePositionAndOrientation(self._goal_marker, goal[:3], (0, 0, 0, 1),
+                                          physicsClientId=self._cid)
+
+    def _scene_points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        pose, pose_dot = self._script(t)
+        self.human.set_pose(pose)
+        return self.human.points_and_velocities(pose, pose_dot)
+
+    def _apply_command(self, command: np.ndarray) -> None:
+        """Integrate the acceleration reference over one 4 ms period into joint references."""
+        model, dt = self.robot_model, self.control_dt
+        qd_ref = np.clip(self._qd_ref + command * dt, -model.qd_max, model.qd_max)
+        q_ref = self._q_ref + qd_ref * dt
+        at_limit = (q_ref < model.q_lower) | (q_ref > model.q_upper)
+        self._q_ref = np.clip(q_ref, model.q_lower, model.q_upper)
+        self._qd_ref = np.where(at_limit, 0.0, qd_ref)
+        self.arm.apply_reference(self._q_ref, self._qd_ref)
+
+    def _goal_observation(self) -> np.ndarray:
+        return self.goal.copy()
+
+    def _task_status(self, kin) -> tuple[float, bool]:
+        position_error = float(np.linalg.norm(kin.ee_position - self.goal[:3]))
+        angle = quaternion_error(rotation_quaternion(kin.ee_rotation), self.goal[3:])
+        return position_error, position_error < POSITION_TOLERANCE and angle < ORIENTATION_TOLERANCE
+
+    def _task_transition(self, reached: bool) -> tuple[bool, bool]:
+        if self.task == "reach":
+            return reached, reached
+        if not (reached or self.time - self._leg_start >= LEG_TIMEOUT):
+            return False, False
+        self.goals_reached += int(reached)
+        self._leg += 1
+        self._leg_start = self.time
+        if self._leg == 2 * REPETITIONS:
+            return True, True
+        if self._leg == 4:  # the start of the third repetition
+            p.resetBasePositionAndOrientation(self._balloon, BALLOON_POSITION, (0, 0, 0, 1),
+                                              physicsClientId=self._cid)
+        self._set_goal(np.array([*CYCLE_GOALS[self._leg % 2], *DOWN]))
+        return False, False
+
+    @property
+    def cycles(self) -> int:
+        """Repetitions of the cycle completed so far (cycle task)."""
+        return self._leg // 2
+
+    def _wrench(self) -> np.ndarray:
+        """Contact force and torque (about the flange) on the wrist-sensor side, world axes."""
+        flange = np.array(p.getLinkState(self.arm.body, self.arm.joints[-1],
+                                         physicsClientId=self._cid)[4])
+        wrench = np.zeros(6)
+        for c in p.getContactPoints(bodyA=self.arm.body, physicsClientId=self._cid):
+            if c[3] in self._sensor_links:
+                force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+                wrench[:3] += force
+                wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)
+        return wrench
+
+    _camera = dict(target=(0.5, -0.3, -0.1), distance=3.0, yaw=-50.0, pitch=-30.0)
+
+
+def rotation_quaternion(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0."""
+    quaternion = pin.Quaternion(rotation).coeffs()
+    return -quaternion if quaternion[3] < 0 else quaternion

@@ -1,0 +1,160 @@
+"""Every registered environment: Gymnasium and SB3 API checks, determinism, pickling, vector envs."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.wrappers import FlattenObservation
+
+import dfgym
+from dfgym.danger_field import danger_field
+from dfgym.wrappers import SafetyStep
+
+STEPS = 500
+
+
+@pytest.fixture(params=dfgym.ENV_IDS)
+def env_id(request):
+    return request.param
+
+
+def rollout(env, seed, steps, action_seed=0):
+    """Observations, rewards and infos of ``steps`` steps of seeded random actions."""
+    actions = np.random.default_rng(action_seed).uniform(-1, 1, size=(steps, *env.action_space.shape))
+    obs, _ = env.reset(seed=seed)
+    trace = [obs]
+    for action in actions:
+        obs, reward, terminated, truncated, info = env.step(action)
+        trace.append((obs, reward, terminated, info["danger_field"], info["min_distance"]))
+        if terminated or truncated:
+            obs, _ = env.reset()
+            trace.append(obs)
+    return trace
+
+
+def assert_identical(a, b):
+    """Bit-identical nested structures of arrays and numbers."""
+    assert type(a) is type(b)
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for key in a:
+            assert_identical(a[key], b[key])
+    elif isinstance(a, (tuple, list)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            assert_identical(x, y)
+    elif isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    else:
+        assert a == b
+
+
+def test_registered_ids():
+    assert set(dfgym.ENV_IDS) <= set(gym.registry)
+    assert all(env_id.startswith("dfgym/") for env_id in dfgym.ENV_IDS)
+
+
+def test_gymnasium_check_env(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_sb3_check_env(env_id):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = FlattenObservation(gym.make(env_id))
+    sb3_check_env(env, warn=True)
+    env.close()
+
+
+def test_same_seed_same_trajectory(env_id):
+    env_a, env_b = gym.make(env_id), gym.make(env_id)
+    first = rollout(env_a, seed=3, steps=STEPS)
+    rollout(env_b, seed=99, steps=50, action_seed=1)  # an intervening episode with another seed
+    assert_identical(first, rollout(env_b, seed=3, steps=STEPS))
+    assert_identical(first, rollout(env_a, seed=3, steps=STEPS))  # and after one in the same env
+    env_a.close()
+    env_b.close()
+
+
+def test_different_seeds_differ(env_id):
+    if env_id == "dfgym/IRB140Cycle-v0":
+        pytest.skip("the fixed experiment of section 6: nothing in it is random")
+    env = gym.make(env_id)
+    a, _ = env.reset(seed=1)
+    b, _ = env.reset(seed=2)
+    assert not (np.array_equal(a["q"], b["q"]) and np.array_equal(a["goal"], b["goal"]))
+    env.close()
+
+
+def test_pickle_round_trip(env_id):
+    env = gym.make(env_id)
+    clone = pickle.loads(pickle.dumps(env))
+    assert_identical(rollout(env, seed=5, steps=20), rollout(clone, seed=5, steps=20))
+    env.close()
+    clone.close()
+
+
+def test_async_vector_env(env_id):
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * 2)
+    obs, _ = envs.reset(seed=[0, 0])
+    for key, value in obs.items():
+        np.testing.assert_array_equal(value[0], value[1], err_msg=key)
+    for _ in range(5):
+        obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+    assert obs["q"].shape[0] == 2 and np.isfinite(reward).all()
+    envs.close()
+
+
+def test_info_danger_field_matches_library(env_id):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0)
+    base = env.unwrapped
+    for _ in range(20):
+        obs, _, _, _, info = env.step(env.action_space.sample())
+    kin = base.robot_model.kinematics(obs["q"])
+    field = danger_field(base.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, obs["qd"], obs["points"])
+    np.testing.assert_array_equal(obs["sdf"], field.sdf)
+    np.testing.assert_array_equal(obs["ddf"], field.ddf)
+    assert info["danger_field"] == pytest.approx(field.df.sum(), rel=1e-12)
+    assert info["cost"] == pytest.approx(base.control_dt * info["danger_field"], rel=1e-12)
+    assert info["cost"] >= 0 and info["cost_collision"] in (0.0, 1.0)
+    env.close()
+
+
+def test_safety_step_wrapper(env_id):
+    env = SafetyStep(gym.make(env_id))
+    env.reset(seed=0)
+    result = env.step(env.action_space.sample())
+    assert len(result) == 6 and result[2] == result[5]["cost"]
+    env.close()
+
+
+def test_rgb_array_render(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    assert frame.std() > 5  # not a blank image
+    env.close()
+
+
+def test_bad_actions(env_id):
+    env = gym.make(env_id)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.unwrapped.step(env.action_space.sample())
+    env.reset(seed=0)
+    n = env.action_space.shape[0]
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.zeros(n + 1))
+    with pytest.raises(ValueError, match="action must be finite"):
+        env.step(np.full(n, np.nan))
+    _, _, _, _, info = env.step(np.full(n, 3.0))
+    assert info["action_clipped"] == n
+    env.close()
+    env.close()  # idempotent
+    with pytest.raises(RuntimeError, match="closed"):
+        env.unwrapped.reset()
