@@ -11,17 +11,13 @@ per-step cost of a controller) and a naive loop of the same quadrature over link
 from __future__ import annotations
 
 import argparse
-import statistics
-import timeit
 
 import numpy as np
 
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.models import load_robot
+from _timing import median_seconds
 
-
-def median_seconds(stmt, number: int, repeat: int) -> float:
-    return statistics.median(timeit.repeat(stmt, number=number, repeat=repeat)) / number
 
 
 def main() -> None:

@@ -11,18 +11,14 @@ resetBasePositionAndOrientation calls that set_pose cannot avoid.
 from __future__ import annotations
 
 import argparse
-import statistics
-import timeit
 
 import numpy as np
 
 from dfgym._assets import asset_path
 from dfgym.sim import Human, World
 from dfgym.sim.human_scripts import FLOOR_Z, SCRIPTS, make_script
+from _timing import median_seconds
 
-
-def median_us(stmt, number: int, repeat: int) -> float:
-    return statistics.median(timeit.repeat(stmt, number=number, repeat=repeat)) / number * 1e6
 
 
 def main() -> None:
@@ -57,10 +53,10 @@ def main() -> None:
         ("World.contact_force(robot)", lambda: world.contact_force(robot)),
         ("World.step (IRB-140 + human)", world.step),
     ]
-    base = median_us(baseline, args.number, args.repeat)
+    base = 1e6 * median_seconds(baseline, args.number, args.repeat)
     print(f"{'what':48s} {'us/call':>8s} {'x baseline':>10s}")
     for label, stmt in rows:
-        t = base if stmt is baseline else median_us(stmt, args.number, args.repeat)
+        t = base if stmt is baseline else 1e6 * median_seconds(stmt, args.number, args.repeat)
         print(f"{label:48s} {t:8.2f} {t / base:10.2f}")
     world.close()
 

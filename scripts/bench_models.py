@@ -10,17 +10,13 @@ the ratio of each to the baseline.
 from __future__ import annotations
 
 import argparse
-import statistics
-import timeit
 
 import numpy as np
 import pinocchio as pin
 
 from dfgym.models import load_robot
+from _timing import median_seconds
 
-
-def median_us(stmt, number: int, repeat: int) -> float:
-    return statistics.median(timeit.repeat(stmt, number=number, repeat=repeat)) / number * 1e6
 
 
 def main() -> None:
@@ -52,7 +48,7 @@ def main() -> None:
         "RobotModel.coriolis": lambda: robot.coriolis(q, qd),
         "kinematics + mass_matrix + coriolis": ours,
     }
-    times = {name: median_us(f, args.number, args.repeat) for name, f in cases.items()}
+    times = {name: 1e6 * median_seconds(f, args.number, args.repeat) for name, f in cases.items()}
     base = times["baseline: pin.computeJointJacobians + pin.crba"]
     print(f"IRB-140, median of {args.repeat} x {args.number} calls")
     for name, t in times.items():
