@@ -1,0 +1,127 @@
+"""Bad input, long use and resources: what must never fail silently or leak."""
+
+import gc
+import os
+
+import gymnasium as gym
+import numpy as np
+import pybullet as p
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import dfgym
+from dfgym.scenarios import NOMINAL_PLANAR
+
+
+def open_files() -> int:
+    return len(os.listdir(f"/proc/{os.getpid()}/fd"))
+
+
+def connected_clients(ids) -> list[int]:
+    return [i for i in ids if p.isConnected(physicsClientId=i)]
+
+
+def test_make_reset_close_cycles_leak_nothing():
+    gym.make("dfgym/PlanarReach-v0").close()  # warm up imports and caches
+    files = open_files()
+    ids = []
+    for i in range(200):
+        env = gym.make(dfgym.ENV_IDS[i % len(dfgym.ENV_IDS)])
+        env.reset(seed=i)
+        ids.append(env.unwrapped.world.id)
+        env.close()
+    assert connected_clients(ids) == []
+    assert open_files() <= files
+
+
+def test_garbage_collected_env_disconnects():
+    env = gym.make("dfgym/IRB140Reach-v0")
+    env.reset(seed=0)
+    client = env.unwrapped.world.id
+    assert p.isConnected(physicsClientId=client)
+    del env
+    gc.collect()
+    assert not p.isConnected(physicsClientId=client)
+
+
+@pytest.mark.parametrize(
+    "env_id, kwargs, name",
+    [
+        ("dfgym/PlanarReach-v0", {"eps": 0.0}, "eps"),
+        ("dfgym/PlanarReach-v0", {"eps": -1.0}, "eps"),
+        ("dfgym/PlanarReach-v0", {"scenario": "nominal"}, "scenario"),
+        ("dfgym/IRB140Reach-v0", {"task": "dance"}, "task"),
+        ("dfgym/IRB140Reach-v0", {"human_script": "juggle"}, "juggle"),
+        ("dfgym/IRB140Reach-v0", {"acceleration_scale": -1.0}, "acceleration_scale"),
+    ],
+)
+def test_bad_env_arguments(env_id, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make(env_id, **kwargs)
+
+
+def test_bad_render_mode():
+    from dfgym.envs import IRB140Env
+
+    with pytest.raises(ValueError, match="render_mode"):
+        IRB140Env(render_mode="ascii")
+
+
+def test_unknown_env_kwargs():
+    with pytest.raises(TypeError, match="colour"):
+        gym.make("dfgym/PlanarReach-v0", colour="red")
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("obstacles", ((0.05, 0.0, 0.1),)),  # inside the base
+        ("goal", (3.0, 0.0)),  # out of reach
+        ("start_noise", -0.1),
+        ("obstacles", ((1.0, 1.0, -0.1),)),
+    ],
+)
+def test_out_of_range_scenarios(field, value):
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match=field.rstrip("s")):
+        replace(NOMINAL_PLANAR, **{field: value})
+
+
+def test_step_after_termination_raises():
+    env = gym.make("dfgym/PlanarReach-v0").unwrapped
+    env.reset(seed=0)
+    env._needs_reset = True  # as after a terminating step
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(2))
+    env.close()
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    env_index=st.integers(0, len(dfgym.ENV_IDS) - 1),
+    seed=st.integers(0, 2**31 - 1),
+    actions=st.lists(st.lists(st.floats(-5.0, 5.0), min_size=6, max_size=6), min_size=1, max_size=30),
+)
+def test_observations_stay_finite_and_inside_the_space(env_index, seed, actions):
+    env = gym.make(dfgym.ENV_IDS[env_index])
+    obs, _ = env.reset(seed=seed)
+    n = env.action_space.shape[0]
+    for action in actions:
+        obs, reward, terminated, truncated, info = env.step(np.array(action[:n]))
+        assert env.observation_space.contains(obs), {k: v for k, v in obs.items() if not env.observation_space[k].contains(v)}
+        assert np.isfinite(reward) and info["cost"] >= 0
+        if terminated or truncated:
+            break
+    env.close()
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")  # Gymnasium logs the worker traceback as a warning
+def test_async_worker_crash_surfaces_in_parent():
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("dfgym/PlanarReach-v0")] * 2)
+    envs.reset(seed=0)
+    envs.call_async("no_such_method")  # raises AttributeError inside each worker
+    with pytest.raises(AttributeError):
+        envs.call_wait(timeout=30)
+    envs.close(terminate=True)
