@@ -158,3 +158,28 @@ def test_bad_actions(env_id):
     env.close()  # idempotent
     with pytest.raises(RuntimeError, match="closed"):
         env.unwrapped.reset()
+
+
+def trajectory_digest(env_id: str, seed: int, steps: int = 100) -> str:
+    """SHA-256 of a seeded random-action rollout's observations, rewards and infos."""
+    import hashlib
+
+    env = gym.make(env_id)
+    digest = hashlib.sha256()
+    for item in rollout(env, seed=seed, steps=steps, action_seed=seed):
+        for obs in item if isinstance(item, tuple) else (item,):
+            if isinstance(obs, dict):
+                for value in obs.values():
+                    digest.update(np.ascontiguousarray(value).tobytes())
+            else:
+                digest.update(repr(obs).encode())
+    env.close()
+    return digest.hexdigest()
+
+
+def test_same_seed_same_trajectory_across_processes(env_id):
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        remote = pool.starmap(trajectory_digest, [(env_id, seed) for seed in (0, 1)])
+    assert remote == [trajectory_digest(env_id, seed) for seed in (0, 1)]
