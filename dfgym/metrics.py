@@ -223,3 +223,78 @@ def mean_interval(values: Sequence[float]) -> Interval:
     if n == 1:
         return Interval(mean, math.nan, 1)
     return Interval(mean, t_quantile_975(n - 1) * float(x.std(ddof=1)) / math.sqrt(n), n)
+
+
+# ------------------------------------------------------------------------------- episodes
+@dataclass
+class EpisodeRecord:
+    """What one episode recorded. Per step (k,): is_success, task_error, collision,
+    contact_force, danger_field, compute_seconds. Per state (k + 1,): ee_position (k + 1, 3),
+    min_distance, storage (V of eq 10), power (qd^T T_ext). Human envs also give
+    human_distance and robot_speed per step and one entry per human contact point in
+    contact_steps, contact_regions, contact_speeds; m_r is the robot's effective mass.
+    cycles and goals_reached are the cycle task's counters (None on other tasks).
+    """
+
+    dt: float
+    is_success: np.ndarray
+    task_error: np.ndarray
+    collision: np.ndarray
+    contact_force: np.ndarray
+    danger_field: np.ndarray
+    compute_seconds: np.ndarray
+    ee_position: np.ndarray
+    min_distance: np.ndarray
+    storage: np.ndarray
+    power: np.ndarray
+    human_distance: np.ndarray | None = None
+    robot_speed: np.ndarray | None = None
+    contact_steps: np.ndarray | None = None
+    contact_regions: tuple[str, ...] = ()
+    contact_speeds: np.ndarray | None = None
+    m_r: float | None = None
+    cycles: int | None = None
+    goals_reached: int | None = None
+
+
+METRIC_NAMES = (
+    "steps", "success", "time_to_goal", "cycles", "goals_reached", "final_error", "path_length",
+    "min_distance", "collision_steps", "peak_contact_force", "peak_danger_field",
+    "danger_field_integral", "pfl_violation_steps", "pfl_head_contacts", "pfl_worst_ratio",
+    "ssm_time_below", "max_storage_increase", "passivity_slack",
+)
+"""The deterministic per-episode metrics, in table order (NaN where not applicable)."""
+TIMING_NAMES = ("compute_median", "compute_worst")
+"""Controller compute time per step (s): not reproducible, so kept apart from METRIC_NAMES."""
+
+
+def episode_metrics(record: EpisodeRecord, separation: SeparationParams = SeparationParams()) -> dict[str, float]:
+    """Every metric of METRIC_NAMES and TIMING_NAMES for one episode."""
+    dt, nan = record.dt, math.nan
+    human = record.human_distance is not None
+    if human:
+        pfl = pfl_check(record.contact_steps, record.contact_regions, record.contact_speeds, record.m_r)
+        ssm = time_below_separation(record.human_distance, record.robot_speed, dt, separation)
+    median, worst = compute_time(record.compute_seconds)
+    return {
+        "steps": float(len(record.task_error)),
+        "success": float(success(record.is_success)),
+        "time_to_goal": time_to_goal(record.is_success, dt),
+        "cycles": nan if record.cycles is None else float(record.cycles),
+        "goals_reached": nan if record.goals_reached is None else float(record.goals_reached),
+        "final_error": final_error(record.task_error),
+        "path_length": path_length(record.ee_position),
+        "min_distance": min_distance(record.min_distance),
+        "collision_steps": float(collision_steps(record.collision)),
+        "peak_contact_force": peak(record.contact_force),
+        "peak_danger_field": peak(record.danger_field),
+        "danger_field_integral": time_integral(record.danger_field, dt),
+        "pfl_violation_steps": float(pfl.violation_steps) if human else nan,
+        "pfl_head_contacts": float(pfl.head_contacts) if human else nan,
+        "pfl_worst_ratio": pfl.worst_ratio if human else nan,
+        "ssm_time_below": ssm if human else nan,
+        "max_storage_increase": max_storage_increase(record.storage),
+        "passivity_slack": passivity_slack(record.storage, record.power, dt),
+        "compute_median": median,
+        "compute_worst": worst,
+    }

@@ -1,0 +1,192 @@
+"""Record one episode's per-step arrays for :func:`dfgym.metrics.episode_metrics`.
+
+Most arrays come from the observation and ``info``. What the env does not report is read
+from PyBullet through ``env.unwrapped`` (read-only queries, no state change):
+
+- T_ext for inequality (13). Torque-controlled arms: sum over contact points on the arm of
+  J_p(q)^T f (PyBullet's point Jacobian, f the normal plus friction force on the robot).
+  Position-controlled arms (Remark 4): J^T h_ext with the wrist wrench of the observation.
+- Human envs: the robot-human separation beyond the env's 1 m cap (up to
+  :data:`SEPARATION_CAP`; only at states where S_p exceeds the cap, since elsewhere the capped
+  value decides d < S_p the same way), the robot's speed (fastest wire-model point; the speed is affine
+  along a segment, so the fastest point is an endpoint), and every contact point on a human
+  body with its ISO/TS 15066 region and relative speed. The relative speed is
+  |v_robot(p) - v_human(p)| at the contact point p, the larger of the values with the robot
+  link's velocity before and after the step (the solver may already have slowed it), and the
+  human body's velocity from its pose change over the step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+
+from dfgym.envs.core import DISTANCE_CAP
+from dfgym.iso15066 import SeparationParams, protective_separation, robot_effective_mass
+from dfgym.metrics import EpisodeRecord
+
+SEPARATION_CAP = 5.0
+"""Robot-human separation is measured up to this distance (m) when the env's value is capped."""
+PAYLOAD = 0.0
+"""Payload m_L (kg) in the robot's effective mass: the dfgym arms carry none."""
+
+
+def moving_mass(robot_model) -> float:
+    """Mass (kg) of every link that moves (Pinocchio's bodies after the fixed base)."""
+    return float(sum(robot_model.model.inertias[j].mass for j in range(1, robot_model.model.njoints)))
+
+
+def _rotation_vector(r: np.ndarray) -> np.ndarray:
+    """Axis times angle of a rotation matrix (small angles accurate)."""
+    angle = np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    return 0.5 * axis if angle < 1e-6 else angle / (2.0 * np.sin(angle)) * axis
+
+
+class EpisodeRecorder:
+    """Collects one episode: call :meth:`reset` with the reset observation, :meth:`step` after each step."""
+
+    def __init__(self, env, storage, separation: SeparationParams = SeparationParams()) -> None:
+        self._env = env.unwrapped
+        self._separation = separation  # S_p constants, to know when the capped distance suffices
+        self._storage = storage  # obs -> V of eq 10
+        self._model = self._env.robot_model
+        self._torque = self._env.control_mode == "torque"
+        self._human = getattr(self._env, "human", None)
+        self._cid = self._env.world.id
+        self._body = self._env.arm.body
+        self._dt = self._env.control_dt
+        if self._torque:
+            n = p.getNumJoints(self._body, physicsClientId=self._cid)
+            movable = [j for j in range(n) if p.getJointInfo(self._body, j, physicsClientId=self._cid)[2] != p.JOINT_FIXED]
+            self._movable = movable
+            self._columns = [movable.index(j) for j in self._env.arm.joints]
+        if self._human is not None:
+            self._links = list(range(p.getNumJoints(self._body, physicsClientId=self._cid)))
+            self._human_ids = list(self._human.body_ids)
+
+    # ---------------------------------------------------------------------- recording
+    def reset(self, obs, info) -> None:
+        self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds")}
+        self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "human_distance", "robot_speed")}
+        self._contacts: list[tuple[int, str, float]] = []
+        if self._human is not None:
+            self._previous_links = self._link_states()
+            self._previous_human = self._human_poses()
+        self._state(obs, info)
+
+    def step(self, obs, info, compute_seconds: float) -> None:
+        s = self._steps
+        s["is_success"].append(bool(info["is_success"]))
+        s["task_error"].append(float(info["task_error"]))
+        s["collision"].append(float(info["cost_collision"]))
+        s["contact_force"].append(float(info["contact_force"]))
+        s["danger_field"].append(float(info["danger_field"]))
+        s["compute_seconds"].append(compute_seconds)
+        if self._human is not None:
+            links, human = self._link_states(), self._human_poses()
+            self._record_human_contacts(len(s["task_error"]) - 1, links, human)
+            self._previous_links, self._previous_human = links, human
+        self._state(obs, info)
+
+    def record(self) -> EpisodeRecord:
+        """The recorded arrays (and the cycle counters, if the env has them)."""
+        s, st = self._steps, self._states
+        human = self._human is not None
+        contacts = self._contacts
+        return EpisodeRecord(
+            dt=self._dt,
+            is_success=np.array(s["is_success"], dtype=bool),
+            **{k: np.array(s[k], dtype=np.float64) for k in ("task_error", "collision", "contact_force", "danger_field", "compute_seconds")},
+            ee_position=np.array(st["ee_position"]).reshape(-1, 3),
+            min_distance=np.array(st["min_distance"]),
+            storage=np.array(st["storage"]),
+            power=np.array(st["power"]),
+            human_distance=np.array(st["human_distance"][1:]) if human else None,
+            robot_speed=np.array(st["robot_speed"][1:]) if human else None,
+            contact_steps=np.array([c[0] for c in contacts], dtype=np.int64) if human else None,
+            contact_regions=tuple(c[1] for c in contacts),
+            contact_speeds=np.array([c[2] for c in contacts], dtype=np.float64) if human else None,
+            m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD) if human else None,
+            cycles=getattr(self._env, "cycles", None) if getattr(self._env, "task", None) == "cycle" else None,
+            goals_reached=getattr(self._env, "goals_reached", None) if getattr(self._env, "task", None) == "cycle" else None,
+        )
+
+    # ---------------------------------------------------------------------- per state
+    def _state(self, obs, info) -> None:
+        st = self._states
+        kin = self._model.kinematics(obs["q"])
+        qd = obs["qd"]
+        st["ee_position"].append(np.array(kin.ee_position))
+        st["min_distance"].append(float(info["min_distance"]))
+        st["storage"].append(float(self._storage(obs)))
+        if self._torque:
+            t_ext = self._contact_torque(obs["q"])
+        else:
+            t_ext = kin.ee_jacobian.T @ obs["wrench"]
+        st["power"].append(float(qd @ t_ext))
+        if self._human is not None:
+            speed = float(np.linalg.norm(np.concatenate([kin.ja @ qd, kin.jb @ qd]), axis=1).max())
+            st["robot_speed"].append(speed)
+            st["human_distance"].append(self._human_distance(float(info["min_distance"]), speed))
+
+    def _contact_torque(self, q: np.ndarray) -> np.ndarray:
+        """sum_contacts J_p^T f on the arm (model joint order)."""
+        cid, body = self._cid, self._body
+        torque = np.zeros(self._model.nq)
+        contacts = [c for c in p.getContactPoints(bodyA=body, physicsClientId=cid) if c[2] != body]
+        if not contacts:
+            return torque
+        positions = [0.0] * len(self._movable)
+        for column, value in zip(self._columns, q):
+            positions[column] = float(value)
+        zeros = [0.0] * len(positions)
+        for c in contacts:
+            link = c[3]
+            if link == -1:
+                continue  # the fixed base: no joint torque
+            force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+            com, orientation = p.getLinkState(body, link, physicsClientId=cid)[:2]
+            rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+            local = rotation.T @ (np.asarray(c[5]) - np.asarray(com))
+            linear, _ = p.calculateJacobian(body, link, local.tolist(), positions, zeros, zeros, physicsClientId=cid)
+            torque += (np.asarray(linear)[:, self._columns]).T @ force
+        return torque
+
+    # ---------------------------------------------------------------------- human
+    def _human_distance(self, env_distance: float, robot_speed: float) -> float:
+        """The env's capped distance, measured further only where S_p exceeds the cap."""
+        if env_distance < DISTANCE_CAP or protective_separation(robot_speed, self._separation) <= DISTANCE_CAP:
+            return env_distance
+        return self._env.world.min_distance(self._body, self._human_ids, SEPARATION_CAP)
+
+    def _link_states(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        states = p.getLinkStates(self._body, self._links, computeLinkVelocity=1, physicsClientId=self._cid)
+        return {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}
+
+    def _human_poses(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        poses = {}
+        for body in self._human_ids:
+            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self._cid)
+            poses[body] = (np.asarray(position), np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3))
+        return poses
+
+    def _record_human_contacts(self, step: int, links, human) -> None:
+        regions = self._human.regions
+        for c in p.getContactPoints(bodyA=self._body, physicsClientId=self._cid):
+            if c[2] not in regions:
+                continue
+            point = np.asarray(c[5])
+            centre, rotation = human[c[2]]
+            centre0, rotation0 = self._previous_human[c[2]]
+            omega = _rotation_vector(rotation @ rotation0.T) / self._dt
+            v_human = (centre - centre0) / self._dt + np.cross(omega, point - centre)
+            speeds = [np.linalg.norm(self._point_velocity(state, c[3], point) - v_human)
+                      for state in (self._previous_links, links)]
+            self._contacts.append((step, regions[c[2]], float(max(speeds))))
+
+    def _point_velocity(self, states, link: int, point: np.ndarray) -> np.ndarray:
+        if link == -1:
+            return np.zeros(3)
+        com, v, omega = states[link]
+        return v + np.cross(omega, point - com)
