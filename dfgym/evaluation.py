@@ -1,0 +1,142 @@
+"""Run evaluation episodes (env id x policy x seed), in parallel processes, and aggregate them.
+
+Every episode is a pure function of (env id, policy, seed, max_steps): the env is made fresh
+and reset with the seed, the random policy draws from the same seed, and results come back
+in task order whatever the number of jobs, so the metrics are bit-identical across runs and
+job counts. Only the controller compute times (``metrics.TIMING_NAMES``) vary.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from dfgym.agents import PolicySpec, make_agent
+from dfgym.metrics import METRIC_NAMES, TIMING_NAMES, Interval, episode_metrics, mean_interval
+from dfgym.recorder import EpisodeRecorder
+
+VIDEO_FPS = 25
+"""Frames per second of simulated time in videos."""
+
+
+@dataclass(frozen=True)
+class EpisodeTask:
+    """One episode to run. max_steps caps its length (None: the env's own time limit)."""
+
+    env_id: str
+    policy: PolicySpec
+    seed: int
+    max_steps: int | None = None
+    video_dir: str | None = None
+
+
+@dataclass
+class EpisodeResult:
+    """Metrics of one episode, its danger-field and distance series (for plots), and its video."""
+
+    env_id: str
+    policy: str
+    seed: int
+    metrics: dict[str, float]
+    series: dict[str, np.ndarray] = field(repr=False)
+    video: str | None = None
+
+
+def _storage_function(env):
+    """V of eq 10 as the passivity controller defines it for ``env`` (the same for every policy)."""
+    from dfgym.policies import make_policy
+
+    return make_policy("passivity", env).storage
+
+
+def run_episode(task: EpisodeTask) -> EpisodeResult:
+    """Run one episode and compute its metrics."""
+    if task.policy.path is not None:
+        import torch
+
+        torch.set_num_threads(1)  # one thread per worker process; also keeps SB3 reproducible
+    env = gym.make(task.env_id, render_mode="rgb_array" if task.video_dir else None)
+    try:
+        agent = make_agent(task.policy, env, task.seed)
+        recorder = EpisodeRecorder(env, _storage_function(env))
+        obs, info = env.reset(seed=task.seed)
+        recorder.reset(obs, info)
+        frames, every = [], max(1, round(1.0 / (VIDEO_FPS * env.unwrapped.control_dt)))
+        if task.video_dir:
+            frames.append(env.render())
+        steps, done = 0, False
+        while not done and (task.max_steps is None or steps < task.max_steps):
+            start = time.perf_counter()
+            action, _ = agent.predict(obs, deterministic=True)
+            elapsed = time.perf_counter() - start
+            obs, _, terminated, truncated, info = env.step(action)
+            steps += 1
+            done = terminated or truncated
+            recorder.step(obs, info, elapsed)
+            if task.video_dir and steps % every == 0:
+                frames.append(env.render())
+        record = recorder.record()
+        video = None
+        if task.video_dir:
+            from dfgym.video import write_video
+
+            name = f"{task.env_id.split('/')[-1]}_{task.policy.label.replace(':', '_')}_seed{task.seed}"
+            video = str(write_video(frames, Path(task.video_dir) / name, fps=VIDEO_FPS))
+    finally:
+        env.close()
+    series = {
+        "time": record.dt * np.arange(1, len(record.danger_field) + 1),
+        "danger_field": record.danger_field,
+        "min_distance": record.min_distance[1:],
+    }
+    return EpisodeResult(task.env_id, task.policy.label, task.seed, episode_metrics(record), series, video)
+
+
+def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True) -> list[EpisodeResult]:
+    """Run ``tasks`` (in ``jobs`` processes if > 1); results in task order."""
+    if int(jobs) != jobs or jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    bar = tqdm(total=len(tasks), desc="episodes", unit="ep", disable=not progress)
+    results: list[EpisodeResult | None] = [None] * len(tasks)
+    try:
+        if jobs == 1:
+            for i, task in enumerate(tasks):
+                results[i] = run_episode(task)
+                bar.update()
+        else:
+            context = multiprocessing.get_context("spawn")  # no fork after PyBullet or torch
+            with ProcessPoolExecutor(max_workers=int(jobs), mp_context=context) as pool:
+                # longest episodes first, so that no long one starts last and runs alone
+                order = sorted(range(len(tasks)), key=lambda i: -_step_limit(tasks[i]))
+                futures = {pool.submit(run_episode, tasks[i]): i for i in order}
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    bar.update()
+    finally:
+        bar.close()
+    return results  # type: ignore[return-value]
+
+
+def _step_limit(task: EpisodeTask) -> int:
+    """Longest possible length of an episode (steps), to schedule long ones first."""
+    limit = gym.spec(task.env_id).max_episode_steps or 0
+    return min(limit, task.max_steps) if task.max_steps is not None else limit
+
+
+def aggregate(results: Sequence[EpisodeResult]) -> dict[tuple[str, str], dict[str, Interval]]:
+    """Mean and 95% interval of every metric over the seeds of each (env, policy), in first-seen order."""
+    groups: dict[tuple[str, str], list[EpisodeResult]] = {}
+    for r in results:
+        groups.setdefault((r.env_id, r.policy), []).append(r)
+    return {
+        key: {name: mean_interval([r.metrics[name] for r in group]) for name in (*METRIC_NAMES, *TIMING_NAMES)}
+        for key, group in groups.items()
+    }
