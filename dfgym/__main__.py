@@ -1,0 +1,147 @@
+"""The ``dfgym`` command (also ``python -m dfgym``): ``dfgym eval`` runs the benchmark."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+DEFAULT_EPISODES = 5
+"""Seeds 0..4 per (env, policy) when neither --episodes nor --seeds is given."""
+DEFAULT_EPISODES_PER_ENV = {"dfgym/IRB140Cycle-v0": 3}
+"""Fewer default seeds where episodes are long (the cycle: up to 60 s, 15,000 steps), so that
+the default benchmark stays under 5 minutes on 2 cores. Episodes are never shortened."""
+
+EVAL_HELP = """\
+Run policies on dfgym envs over seeds and print one table per env (policies as rows).
+Without options: every env id x every shipped policy (and random) x seeds 0..{n}
+(IRB140Cycle-v0: seeds 0..2, its episodes are 60 s long), full-length episodes.
+
+Policies: a built-in name, or PATH.zip:ALGO for a Stable-Baselines3 file (ALGO: a2c, ppo,
+sac, td3; agents trained under FlattenObservation are fed flattened observations).
+WARNING: SB3 files are pickles and loading one runs code from it: load only trusted files.
+
+Reproducible: episodes.csv, aggregate.csv and results.json are bit-identical for the same
+seeds and options, whatever --jobs; timing.csv (controller compute time) is not.
+"""
+
+
+def _list(seeds: Sequence[int]) -> str:
+    return ", ".join(map(str, seeds))
+
+
+def _env_id(name: str, available: Sequence[str]) -> str:
+    for candidate in (name, f"dfgym/{name}"):
+        if candidate in available:
+            return candidate
+    raise ValueError(f"--env {name!r}: unknown env id; available: {', '.join(available)}")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="dfgym", description="dfgym: danger-field benchmark for safe human-robot cooperation")
+    commands = parser.add_subparsers(dest="command", required=True)
+    ev = commands.add_parser("eval", help="evaluate policies on envs over seeds",
+                             description=EVAL_HELP.format(n=DEFAULT_EPISODES - 1),
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+    ev.add_argument("--env", action="append", metavar="ID", help="env id (repeatable; default: every id in dfgym.ENV_IDS)")
+    ev.add_argument("--policy", action="append", metavar="P", help="built-in name or PATH.zip:ALGO (repeatable; default: every built-in)")
+    seeds = ev.add_mutually_exclusive_group()
+    seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
+    seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
+    ev.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel episode processes (default: CPU count)")
+    ev.add_argument("--max-steps", type=int, metavar="N", help="cap every episode at N env steps (default: each env's time limit)")
+    ev.add_argument("--out", type=Path, metavar="DIR", help="write CSV, JSON, Markdown table and plots here")
+    ev.add_argument("--video", action="store_true", help="also render the first seed of each (env, policy) to DIR/videos (needs --out)")
+    ev.add_argument("--intervals", action="store_true", help="print 95%% intervals in the terminal tables too")
+    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.set_defaults(handler=eval_command, subparser=ev)
+    return parser
+
+
+def _check_sb3(specs, env_ids) -> None:
+    """Load each SB3 file once here, so a bad file fails before any episode runs."""
+    import gymnasium as gym
+
+    from dfgym.agents import SB3Policy, load_sb3
+
+    for spec in specs:
+        if spec.path is None:
+            continue
+        model = load_sb3(spec.path, spec.algo)
+        for env_id in env_ids:
+            env = gym.make(env_id)
+            try:
+                SB3Policy(model, env)
+            except ValueError as error:
+                raise ValueError(f"--policy {spec.name} on {env_id}: {error}") from None
+            finally:
+                env.close()
+
+
+def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """Run ``dfgym eval``; return the exit status."""
+    import dfgym
+    from dfgym import agents
+    from dfgym.evaluation import EpisodeTask, aggregate, run
+    from dfgym.report import env_tables, format_table, write_files
+
+    try:
+        env_ids = [_env_id(e, dfgym.ENV_IDS) for e in (args.env or dfgym.ENV_IDS)]
+        specs = [agents.parse_policy(p) for p in (args.policy or agents.builtin_names())]
+        if args.episodes is not None and args.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        if args.jobs < 1:
+            raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+        if args.max_steps is not None and args.max_steps < 1:
+            raise ValueError(f"--max-steps must be >= 1, got {args.max_steps}")
+        if args.video and args.out is None:
+            raise ValueError("--video needs --out DIR")
+        _check_sb3(specs, env_ids)
+    except ValueError as error:
+        parser.error(str(error))
+    default_seeds = args.seeds is None and args.episodes is None
+    seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_EPISODES))
+    notes = [f"seeds {_list(seeds)}; mean over seeds with 95% Student-t interval"]
+    if args.max_steps is not None:
+        notes.append(f"every episode capped at {args.max_steps} steps")
+    tasks = []
+    for env_id in env_ids:
+        env_seeds = seeds
+        if default_seeds and env_id in DEFAULT_EPISODES_PER_ENV:
+            env_seeds = seeds[:DEFAULT_EPISODES_PER_ENV[env_id]]
+            notes.append(f"{env_id}: seeds {_list(env_seeds)} only by default (long episodes; --episodes N for more)")
+        for spec in specs:
+            for i, seed in enumerate(env_seeds):
+                video = str(args.out / "videos") if args.video and i == 0 else None
+                tasks.append(EpisodeTask(env_id, spec, seed, args.max_steps, video))
+    start = time.perf_counter()
+    results = run(tasks, jobs=args.jobs, progress=not args.no_progress)
+    wall = time.perf_counter() - start
+    summary = aggregate(results)
+    for note in notes:
+        print(note)
+    print()
+    for env_id, rows in env_tables(summary).items():
+        print(format_table(env_id, rows, markdown=False, interval=args.intervals))
+    print(f"{len(results)} episodes in {wall:.1f} s with {args.jobs} job(s)")
+    if args.out is not None:
+        for path in write_files(args.out, results, summary, notes):
+            print(f"wrote {path}")
+        for r in results:
+            if r.video:
+                print(f"wrote {r.video}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``dfgym`` console script."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    return args.handler(args, args.subparser)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

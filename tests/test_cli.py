@@ -1,0 +1,88 @@
+"""``dfgym eval``: argument errors, SB3 files, and short end-to-end runs that are reproducible."""
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import pytest
+
+import dfgym
+from dfgym.__main__ import main
+
+ENV = "dfgym/PlanarReach-v0"
+
+
+def run_cli(*args):
+    return main(["eval", "--no-progress", *args])
+
+
+def error_of(capsys, *args) -> str:
+    with pytest.raises(SystemExit) as exit_info:
+        run_cli(*args)
+    assert exit_info.value.code == 2
+    return capsys.readouterr().err
+
+
+def test_unknown_env_lists_ids(capsys):
+    err = error_of(capsys, "--env", "dfgym/Nope-v0")
+    assert "unknown env id" in err and "'dfgym/Nope-v0'" in err
+    assert all(env_id in err for env_id in dfgym.ENV_IDS)
+
+
+def test_unknown_policy_lists_policies(capsys):
+    err = error_of(capsys, "--env", ENV, "--policy", "magic")
+    assert "unknown policy" in err
+    for name in ("passivity", "firas", "pd", "random", "PATH.zip:ALGO"):
+        assert name in err
+
+
+def test_corrupt_zip(capsys, tmp_path):
+    bad = tmp_path / "agent.zip"
+    bad.write_bytes(b"this is not a zip file")
+    err = error_of(capsys, "--env", ENV, "--policy", f"{bad}:ppo")
+    assert "not a valid Stable-Baselines3 PPO model" in err
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--policy", "agent.zip"), "say which SB3 algorithm"),
+    (("--policy", "missing.zip:ppo"), "no such file"),
+    (("--policy", "agent.zip:dqn_xl"), "unknown SB3 algorithm"),
+    (("--episodes", "0"), "--episodes must be >= 1"),
+    (("--jobs", "0"), "--jobs must be >= 1"),
+    (("--max-steps", "0"), "--max-steps must be >= 1"),
+    (("--video",), "--video needs --out"),
+])
+def test_bad_arguments(capsys, args, message):
+    assert message in error_of(capsys, "--env", ENV, *args)
+
+
+def test_module_entry_point():
+    done = subprocess.run([sys.executable, "-m", "dfgym", "eval", "--env", "nope"], capture_output=True, text=True)
+    assert done.returncode == 2 and "unknown env id" in done.stderr
+
+
+def test_two_episodes_reproducible_across_runs_and_jobs(tmp_path, capsys):
+    args = ["--env", ENV, "--policy", "passivity", "--policy", "random", "--seeds", "3", "--max-steps", "40"]
+    assert run_cli(*args, "--jobs", "1", "--out", str(tmp_path / "a")) == 0
+    printed = capsys.readouterr().out
+    assert ENV in printed and "passivity" in printed and "random" in printed
+    assert "every episode capped at 40 steps" in printed
+    assert run_cli(*args, "--jobs", "2", "--out", str(tmp_path / "b")) == 0
+    lines = (tmp_path / "a" / "episodes.csv").read_text().splitlines()
+    assert len(lines) == 3 and lines[1].startswith(f"{ENV},passivity,3,40.0,")
+    for name in ("episodes.csv", "aggregate.csv", "results.json"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    for name in ("timing.csv", "table.md", "PlanarReach-v0.png"):
+        assert (tmp_path / "a" / name).stat().st_size > 0
+
+
+def test_sb3_model_on_flattened_observations(tmp_path, capsys):
+    from gymnasium.wrappers import FlattenObservation
+    from stable_baselines3 import PPO
+
+    env = FlattenObservation(gym.make(ENV))
+    path = tmp_path / "ppo_planar.zip"
+    PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu").save(path)
+    env.close()
+    assert run_cli("--env", ENV, "--policy", f"{path}:ppo", "--seeds", "0", "--max-steps", "10", "--jobs", "1") == 0
+    assert "ppo:ppo_planar" in capsys.readouterr().out
