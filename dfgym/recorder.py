@@ -13,7 +13,7 @@ from PyBullet through ``env.unwrapped`` (read-only queries, no state change):
   body with its ISO/TS 15066 region and relative speed. The relative speed is
   |v_robot(p) - v_human(p)| at the contact point p, the larger of the values with the robot
   link's velocity before and after the step (the solver may already have slowed it), and the
-  human body's velocity from its pose change over the step.
+  human body's velocity from the change of its centre and axis over the step.
 """
 
 from __future__ import annotations
@@ -34,13 +34,6 @@ PAYLOAD = 0.0
 def moving_mass(robot_model) -> float:
     """Mass (kg) of every link that moves (Pinocchio's bodies after the fixed base)."""
     return float(sum(robot_model.model.inertias[j].mass for j in range(1, robot_model.model.njoints)))
-
-
-def _rotation_vector(r: np.ndarray) -> np.ndarray:
-    """Axis times angle of a rotation matrix (small angles accurate)."""
-    angle = np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))
-    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    return 0.5 * axis if angle < 1e-6 else angle / (2.0 * np.sin(angle)) * axis
 
 
 class EpisodeRecorder:
@@ -165,10 +158,11 @@ class EpisodeRecorder:
         return {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}
 
     def _human_poses(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """Centre and axis (local z) of every human body."""
         poses = {}
         for body in self._human_ids:
             position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self._cid)
-            poses[body] = (np.asarray(position), np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3))
+            poses[body] = (np.asarray(position), np.array(p.getMatrixFromQuaternion(orientation))[2::3])
         return poses
 
     def _record_human_contacts(self, step: int, links, human) -> None:
@@ -177,9 +171,12 @@ class EpisodeRecorder:
             if c[2] not in regions:
                 continue
             point = np.asarray(c[5])
-            centre, rotation = human[c[2]]
-            centre0, rotation0 = self._previous_human[c[2]]
-            omega = _rotation_vector(rotation @ rotation0.T) / self._dt
+            centre, axis = human[c[2]]
+            centre0, axis0 = self._previous_human[c[2]]
+            # capsules and spheres are symmetric: only the axis direction moves the surface, and
+            # its sign is arbitrary (the env may flip it), so compare it with the nearer sign
+            axis0 = axis0 if axis0 @ axis >= 0.0 else -axis0
+            omega = np.cross(axis0, axis) / self._dt
             v_human = (centre - centre0) / self._dt + np.cross(omega, point - centre)
             speeds = [np.linalg.norm(self._point_velocity(state, c[3], point) - v_human)
                       for state in (self._previous_links, links)]
