@@ -1,0 +1,171 @@
+"""Scenarios of the planar case study (paper section 4, Fig. 2b and Fig. 3).
+
+A :class:`PlanarScenario` is a start configuration, an end-effector goal and a set of vertical
+cylinders (the physical obstacles; their centres are the danger-field points) for the planar
+2-DOF arm of eq 16 (two 1 m links, base at the origin, links 4 cm wide). :data:`NOMINAL_PLANAR`
+is arranged so that steepest descent on the FIRAS potential of eq 17 stops in a local minimum
+between start and goal while the passivity controller of eq 9 reaches the goal; the evidence
+(and the choice of :data:`DEFAULT_EPS`) is printed by ``scripts/design_planar_scenario.py``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+LINK_LENGTH = 1.0
+"""Length of each link of the planar arm (m)."""
+LINK_HALF_WIDTH = 0.02
+"""Half the width of the links' 4 cm collision boxes (m): arm surface = wire model - this."""
+Q_LIMITS = ((-math.pi, math.pi), (-2.9, 2.9))
+"""Joint limits of the planar arm (rad), as in ``assets/planar_2dof.urdf``."""
+BASE_CLEARANCE = 0.15
+"""Obstacle surfaces must stay this far from the base (m)."""
+MAX_GOAL_RADIUS = 1.95
+"""Goals farther from the base than this are rejected (m; the reach is 2 m)."""
+MIN_GOAL_RADIUS = 2.0 * LINK_LENGTH * math.cos(Q_LIMITS[1][1] / 2.0) + 0.01
+"""Goals nearer the base than this are rejected (m): |q2| <= 2.9 rad cannot fold the arm closer
+than 2 cos(1.45) = 0.242 m; 1 cm of margin."""
+
+FIRAS_SDF_THRESHOLD = 5.0
+"""SDF_t of eq 17: the FIRAS repulsion acts where the per-point SDF_j >= SDF_t."""
+
+
+def link_surface_distance(q, obstacles) -> float:
+    """Smallest distance (m) between the arm's surface at ``q`` and the obstacles' surfaces.
+
+    Arm surface: the wire-model segments widened by :data:`LINK_HALF_WIDTH`; obstacle surface:
+    the cylinder of the given radius. Negative values are penetration depths.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    obstacles = np.asarray(obstacles, dtype=np.float64).reshape(-1, 3)
+    elbow = LINK_LENGTH * np.array([math.cos(q[0]), math.sin(q[0])])
+    tip = elbow + LINK_LENGTH * np.array([math.cos(q[0] + q[1]), math.sin(q[0] + q[1])])
+    a, b = np.array([[0.0, 0.0], elbow]), np.array([elbow, tip])
+    centres, radii = obstacles[:, :2], obstacles[:, 2]
+    u = b - a                                                    # (2 links, 2)
+    d0 = centres[:, None, :] - a                                 # (m, 2 links, 2)
+    s = np.clip((d0 * u).sum(-1) / (u * u).sum(-1), 0.0, 1.0)
+    dist = np.linalg.norm(d0 - s[..., None] * u, axis=-1)
+    return float((dist - LINK_HALF_WIDTH - radii[:, None]).min())
+
+
+@dataclass(frozen=True)
+class PlanarScenario:
+    """Start, goal and cylindrical obstacles of a planar reaching task (section 4).
+
+    ``start_q``: start configuration (rad), zero velocity. ``goal``: end-effector goal (x, y)
+    (m). ``obstacles``: (x, y, radius) of vertical cylinders (m). The env perturbs ``start_q``
+    uniformly within +- ``start_noise`` (rad) per joint and the goal uniformly within a disc of
+    radius ``goal_noise`` (m); see :meth:`perturbed`. Validation guarantees that every such
+    perturbation is again a valid scenario.
+    """
+
+    start_q: tuple[float, float]
+    goal: tuple[float, float]
+    obstacles: tuple[tuple[float, float, float], ...]
+    start_noise: float = 0.0
+    goal_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        start_q = _real_tuple("start_q", self.start_q, 2)
+        goal = _real_tuple("goal", self.goal, 2)
+        try:
+            obstacles = tuple(_real_tuple("obstacles", o, 3) for o in self.obstacles)
+        except TypeError:
+            raise ValueError(f"obstacles must be a sequence of (x, y, radius), got {self.obstacles!r}") from None
+        start_noise = _real_tuple("start_noise", (self.start_noise,), 1)[0]
+        goal_noise = _real_tuple("goal_noise", (self.goal_noise,), 1)[0]
+        for name, value in (("start_noise", start_noise), ("goal_noise", goal_noise)):
+            if value < 0.0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        for j, ((low, high), value) in enumerate(zip(Q_LIMITS, start_q)):
+            if not low + start_noise <= value <= high - start_noise:
+                raise ValueError(
+                    f"start_q[{j}] = {value} +- start_noise = {start_noise} leaves the joint limits [{low}, {high}]"
+                )
+        radius = math.hypot(*goal)
+        if not MIN_GOAL_RADIUS + goal_noise <= radius <= MAX_GOAL_RADIUS - goal_noise:
+            raise ValueError(
+                f"goal {goal} (+- goal_noise = {goal_noise}) is unreachable: its distance from the base, "
+                f"{radius:.3f} m, must lie in [{MIN_GOAL_RADIUS:.3f}, {MAX_GOAL_RADIUS}] m"
+            )
+        for i, (x, y, r) in enumerate(obstacles):
+            if r <= 0.0:
+                raise ValueError(f"obstacles[{i}] radius must be > 0, got {r}")
+            if math.hypot(x, y) - r < BASE_CLEARANCE:
+                raise ValueError(f"obstacles[{i}] = {(x, y, r)} overlaps the base (within {BASE_CLEARANCE} m of the origin)")
+            if math.hypot(x - goal[0], y - goal[1]) - r <= goal_noise:
+                raise ValueError(f"obstacles[{i}] = {(x, y, r)} covers the goal {goal} (+- goal_noise = {goal_noise})")
+        if obstacles:
+            # A joint offset of at most start_noise moves no arm point more than 3 start_noise
+            # (2 m lever for q1, 1 m for q2), so this clearance covers every perturbed start.
+            clearance = link_surface_distance(start_q, obstacles)
+            if clearance <= 3.0 * start_noise:
+                raise ValueError(
+                    f"obstacles overlap the start configuration's links: surface clearance {clearance:.3f} m, "
+                    f"needs > 3 start_noise = {3.0 * start_noise:.3f} m"
+                )
+        for name, value in (("start_q", start_q), ("goal", goal), ("obstacles", obstacles),
+                            ("start_noise", start_noise), ("goal_noise", goal_noise)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def points(self) -> np.ndarray:
+        """Danger-field points (m, 3): the obstacle centres in the arm's plane z = 0."""
+        centres = np.array([o[:2] for o in self.obstacles], dtype=np.float64).reshape(-1, 2)
+        return np.concatenate([centres, np.zeros((len(centres), 1))], axis=1)
+
+    def perturbed(self, rng: np.random.Generator) -> PlanarScenario:
+        """The scenario with start and goal drawn from ``rng`` (noise-free result).
+
+        Draws, in this order: ``rng.uniform(-start_noise, start_noise, 2)`` added to ``start_q``,
+        then a goal offset uniform in the disc of radius ``goal_noise`` (radius
+        ``goal_noise * sqrt(u)``, angle ``2 pi v``, from ``rng.uniform(size=2)``).
+        """
+        dq = rng.uniform(-self.start_noise, self.start_noise, 2)
+        u, v = rng.uniform(size=2)
+        rho, phi = self.goal_noise * math.sqrt(u), 2.0 * math.pi * v
+        return replace(
+            self,
+            start_q=(self.start_q[0] + float(dq[0]), self.start_q[1] + float(dq[1])),
+            goal=(self.goal[0] + rho * math.cos(phi), self.goal[1] + rho * math.sin(phi)),
+            start_noise=0.0,
+            goal_noise=0.0,
+        )
+
+
+def _real_tuple(name: str, value, size: int) -> tuple[float, ...]:
+    try:
+        out = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {size} real numbers, got {value!r}") from None
+    if len(out) != size or not all(math.isfinite(x) for x in out):
+        raise ValueError(f"{name} must be {size} finite real numbers, got {value!r}")
+    return out
+
+
+NOMINAL_PLANAR = PlanarScenario(
+    start_q=(-2.795, 1.568),
+    goal=(0.578, -1.081),
+    obstacles=((0.216, -1.429, 0.068), (0.225, -1.281, 0.068), (0.122, -1.174, 0.068)),
+    start_noise=0.1,
+    goal_noise=0.05,
+)
+"""Section 4's case study: an arc of three posts (13.6 cm across) between the start (end
+effector at (-0.60, -1.28)) and the goal, concave towards the start. At DEFAULT_EPS, FIRAS
+steepest descent stops at a local minimum 0.20 m from the goal (gradient norm 2e-7), although
+the goal is a global minimum of the FIRAS potential (U_rep = 0 in the elbow-down goal
+configuration, every SDF_j < SDF_t). The passivity controller reaches 2 cm at 48 s in the
+elbow-up goal configuration, whose link 2 passes 8.0 cm from a post: the smallest surface
+distance of the run. The trap holds in 50 of 50 seeded perturbations (FIRAS error >= 0.156 m)."""
+
+DEFAULT_EPS = 0.1
+"""eps of eq 1-2 for the planar envs. Evidence (scripts/design_planar_scenario.py): for
+eps >= 0.3 the per-point SDF hardly reaches SDF_t = 5, so the FIRAS baseline has no repulsion and
+no trap; for 1e-3 <= eps <= 0.1 FIRAS is trapped (error 0.20 m at 0.1 to 0.38 m at 1e-3) and the
+passivity controller reaches the goal with the same 8.0-8.2 cm clearance, but the DDF damping
+grows as eps falls, so the time to 2 cm grows from 48 s (0.1) to 65 s (1e-3). 0.1 is the
+largest eps that keeps the trap, hence the fastest convergence."""
