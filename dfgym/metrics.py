@@ -140,27 +140,50 @@ def time_below_separation(distances: Sequence[float], robot_speeds: Sequence[flo
 
 
 # --------------------------------------------------------------------------------- theory
-def max_storage_increase(storage: Sequence[float]) -> float:
-    """Largest one-step increase V(t_i+1) - V(t_i) of the storage function (eq 10), per state."""
+def _goal_segments(n: int, new_goal) -> list[slice]:
+    """Slices of the states between goal changes (new_goal[i]: the goal changed at state i)."""
+    if new_goal is None:
+        return [slice(0, n)]
+    flags = np.asarray(new_goal, dtype=bool)
+    if flags.shape != (n,):
+        raise ValueError(f"new_goal must have one entry per state ({n}), got shape {flags.shape}")
+    starts = [0, *(int(i) for i in np.flatnonzero(flags[1:]) + 1)]
+    return [slice(a, b) for a, b in zip(starts, [*starts[1:], n])]
+
+
+def max_storage_increase(storage: Sequence[float], new_goal: Sequence[bool] | None = None) -> float:
+    """Largest one-step increase V(t_i+1) - V(t_i) of the storage function (eq 10), per state.
+
+    V is defined for one goal: steps into a state where the goal changed (``new_goal``
+    True, e.g. a new leg of a cycle) are left out.
+    """
     v = _array("storage", storage)
     if v.size < 2:
         raise ValueError("storage must have at least two states")
-    return float(np.diff(v).max())
+    rises = np.concatenate([np.diff(v[s]) for s in _goal_segments(v.size, new_goal)])
+    return float(rises.max()) if rises.size else math.nan
 
 
-def passivity_slack(storage: Sequence[float], power: Sequence[float], dt: float) -> float:
+def passivity_slack(storage: Sequence[float], power: Sequence[float], dt: float,
+                    new_goal: Sequence[bool] | None = None) -> float:
     """Worst violation (J) of inequality (13): max over t0 <= t of V(t) - V(t0) - int qd^T T_ext.
 
     storage: V per state; power: qd^T T_ext per state, integrated by the trapezoidal rule.
+    t0 and t lie between the same goal changes (``new_goal``, as in max_storage_increase).
     0 when (13) holds along the whole trajectory (t = t0 gives 0).
     """
     v = _array("storage", storage)
     w = _array("power", power)
     if v.shape != w.shape or v.size < 1:
         raise ValueError(f"storage and power must be non-empty and of the same shape, got {v.shape} and {w.shape}")
-    work = np.concatenate([[0.0], np.cumsum(0.5 * _dt(dt) * (w[1:] + w[:-1]))])
-    s = v - work
-    return float((s - np.minimum.accumulate(s)).max())
+    dt = _dt(dt)
+    worst = 0.0
+    for s in _goal_segments(v.size, new_goal):
+        vs, ws = v[s], w[s]
+        work = np.concatenate([[0.0], np.cumsum(0.5 * dt * (ws[1:] + ws[:-1]))])
+        excess = vs - work
+        worst = max(worst, float((excess - np.minimum.accumulate(excess)).max()))
+    return worst
 
 
 # ----------------------------------------------------------------------------------- cost
@@ -230,7 +253,8 @@ def mean_interval(values: Sequence[float]) -> Interval:
 class EpisodeRecord:
     """What one episode recorded. Per step (k,): is_success, task_error, collision,
     contact_force, danger_field, compute_seconds. Per state (k + 1,): ee_position (k + 1, 3),
-    min_distance, storage (V of eq 10), power (qd^T T_ext). Human envs also give
+    min_distance, storage (V of eq 10), power (qd^T T_ext), new_goal (the goal changed at
+    this state; False at the reset state). Human envs also give
     human_distance and robot_speed per step and one entry per human contact point in
     contact_steps, contact_regions, contact_speeds; m_r is the robot's effective mass.
     cycles and goals_reached are the cycle task's counters (None on other tasks).
@@ -247,6 +271,7 @@ class EpisodeRecord:
     min_distance: np.ndarray
     storage: np.ndarray
     power: np.ndarray
+    new_goal: np.ndarray
     human_distance: np.ndarray | None = None
     robot_speed: np.ndarray | None = None
     contact_steps: np.ndarray | None = None
@@ -293,8 +318,8 @@ def episode_metrics(record: EpisodeRecord, separation: SeparationParams = Separa
         "pfl_head_contacts": float(pfl.head_contacts) if human else nan,
         "pfl_worst_ratio": pfl.worst_ratio if human else nan,
         "ssm_time_below": ssm if human else nan,
-        "max_storage_increase": max_storage_increase(record.storage),
-        "passivity_slack": passivity_slack(record.storage, record.power, dt),
+        "max_storage_increase": max_storage_increase(record.storage, record.new_goal),
+        "passivity_slack": passivity_slack(record.storage, record.power, dt, record.new_goal),
         "compute_median": median,
         "compute_worst": worst,
     }

@@ -61,8 +61,9 @@ class EpisodeRecorder:
     # ---------------------------------------------------------------------- recording
     def reset(self, obs, info) -> None:
         self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds")}
-        self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "human_distance", "robot_speed")}
+        self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "new_goal", "human_distance", "robot_speed")}
         self._contacts: list[tuple[int, str, float]] = []
+        self._goal = np.array(obs["goal"])
         if self._human is not None:
             self._previous_links = self._link_states()
             self._previous_human = self._human_poses()
@@ -95,6 +96,7 @@ class EpisodeRecorder:
             min_distance=np.array(st["min_distance"]),
             storage=np.array(st["storage"]),
             power=np.array(st["power"]),
+            new_goal=np.array(st["new_goal"], dtype=bool),
             human_distance=np.array(st["human_distance"][1:]) if human else None,
             robot_speed=np.array(st["robot_speed"][1:]) if human else None,
             contact_steps=np.array([c[0] for c in contacts], dtype=np.int64) if human else None,
@@ -113,6 +115,8 @@ class EpisodeRecorder:
         st["ee_position"].append(np.array(kin.ee_position))
         st["min_distance"].append(float(info["min_distance"]))
         st["storage"].append(float(self._storage(obs)))
+        st["new_goal"].append(not np.array_equal(obs["goal"], self._goal))
+        self._goal = np.array(obs["goal"])
         if self._torque:
             t_ext = self._contact_torque(obs["q"])
         else:

@@ -167,3 +167,15 @@ def test_mean_interval_by_hand():
     assert metrics.mean_interval([]).n == 0
     with pytest.raises(ValueError, match="df"):
         metrics.t_quantile_975(0)
+
+
+def test_theory_metrics_restart_at_goal_changes():
+    # V jumps by 60 J when the goal moves at state 3 (a new leg), then decreases again
+    v = [10.0, 8.0, 7.5, 67.5, 60.0, 61.0]
+    new_goal = [False, False, False, True, False, False]
+    assert metrics.max_storage_increase(v) == pytest.approx(60.0)
+    assert metrics.max_storage_increase(v, new_goal) == pytest.approx(1.0)
+    assert metrics.passivity_slack(v, np.zeros(6), 0.1, new_goal) == pytest.approx(1.0)
+    assert metrics.passivity_slack(v, np.zeros(6), 0.1) == pytest.approx(60.0)
+    with pytest.raises(ValueError, match="new_goal"):
+        metrics.max_storage_increase(v, new_goal[:3])
