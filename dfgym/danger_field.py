@@ -13,19 +13,22 @@ returns, at every point, SDF, DDF, the gradient dSDF/dq and the velocity gradien
 
 Quadrature
 ----------
-Gauss-Legendre after a sinh change of variable ``s = s0 + (rho / l) sinh(t)``, where ``s0`` is
-the projection of the point on the segment's line, ``l`` the segment length and
-``rho^2 = h^2 + eps^(2 / lambda1)`` with ``h`` the point's distance from the line. The map cancels
-the near-singular peak of the integrands at the closest point (for lambda1 = lambda3 + 1 = 2 it
-turns 1 / (eps + |d|^2) ds into du / (l rho cosh u), analytic in a strip of half-width pi/2 whatever
-rho). The range is split where the integrands have kinks (at the closest point, and where
-|v_s(s)| is smallest), and each of the three pieces gets ``NODES`` Gauss-Legendre nodes.
-Every integrand is evaluated at the same nodes, so Theorem 3.1 (eq 7),
-``ddf_dqd @ qd == lambda2 * ddf``, holds to rounding error whatever the quadrature error.
+Gauss-Legendre after sinh changes of variable, ``s = c + w sinh(t)``, that cancel the
+integrands' near-singular spots. The segment is cut at the projection ``s0`` of the point on
+the segment's line (the peak of 1 / (eps + |d|^2) and the kink of |d|; map width
+``w = sqrt(h^2 + eps^(2 / lambda1)) / l``, ``h`` the point's distance from the line, ``l`` the
+segment length: for lambda1 = lambda3 + 1 = 2 this turns 1 / (eps + |d|^2) ds into
+dt / (l rho cosh t), analytic in a strip of half-width pi/2 whatever rho) and at the slowest
+point ``sv`` of the segment (the kink of |v_s|, of width min |v_s| / |v_b - v_a|), where that
+kink is sharp; between the two cuts the range is shared in proportion to the two widths. Each
+of the four pieces gets ``NODES`` nodes, and all integrands use the same nodes, so Theorem 3.1
+(eq 7), ``ddf_dqd @ qd == lambda2 * ddf``, holds to rounding error whatever the quadrature error.
 
-Measured error (``tests/test_danger_field.py``, against scipy's adaptive quadrature and the
-closed form of the static field for lambda1 = 2): relative error below 1e-9 for points at least
-2 cm from every segment, eps in [1e-3, 1], segments of 1 cm to 2 m.
+Measured error (``tests/test_danger_field.py``; scipy's adaptive quadrature, the arctan closed
+form of the static field for lambda1 = 2, central differences): for points at least 2 cm from
+every segment, eps in [1e-3, 1], segments of 1 cm to 2 m, random 3-D chains and planar-arm
+configurations, the largest relative errors seen were 2e-11 (SDF), 2e-7 (DDF) and 1e-6
+(dSDF/dq, at the finite differences' own accuracy).
 """
 
 from __future__ import annotations
@@ -34,12 +37,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-NODES = 8
+NODES = 10
 """Gauss-Legendre nodes per sub-interval (four sub-intervals per link and point)."""
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(NODES)
 _TINY = 1e-300  # floor of squared lengths and speeds before division
-_MIN_WIDTH = 0.05  # narrowest sinh map about the slowest point, in units of the segment
+_MIN_WIDTH = 0.02  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
+_KINK_WIDTH = 0.5  # and wider ones than this are smooth
 _CHUNK = 256  # configurations per pass of the batched core
 
 
@@ -191,17 +195,25 @@ def _field(p: DangerFieldParams, a, b, ja, jb, qd, points):
     width_d = np.sqrt((h2 + p.eps ** (2.0 / p.lambda1)) / l2)
     w2_safe = np.maximum(w2, _TINY)
     sv = -vaw / w2_safe
-    width_v = np.maximum(np.sqrt(np.maximum(va2 * w2 - vaw * vaw, 0.0)) / w2_safe, _MIN_WIDTH)
+    width_v = np.sqrt(np.maximum(va2 * w2 - vaw * vaw, 0.0)) / w2_safe   # min |v_s| / |w|
     s0c = np.minimum(np.maximum(s0, 0.0), 1.0)
-    svc = np.minimum(np.maximum(sv, 0.0), 1.0)
+    # The kink of |v_s| at sv: narrower than _MIN_WIDTH it is a corner, and the break point at sv
+    # suffices; wider than _KINK_WIDTH |v_s| is smooth and sv is no break point; in between it
+    # gets a sinh map of its own. Elsewhere the map about s0 serves.
+    own_map = (width_v >= _MIN_WIDTH) & (width_v < _KINK_WIDTH)
+    svc = np.where(width_v < _KINK_WIDTH, np.minimum(np.maximum(sv, 0.0), 1.0), s0c)
+    sv, width_v = np.where(own_map, sv, s0), np.where(own_map, width_v, width_d)
     d_first = s0c <= svc
-    ends = np.empty((2, n_batch, n_links, n_points, 4))          # sub-intervals [0, x1, mid, x2, 1]
+    # Sub-intervals [0, x1], [x1, split], [split, x2], [x2, 1] with {x1, x2} = {s0c, svc}; the
+    # split between the two maps is shared in proportion to their widths.
+    split = s0c + (svc - s0c) * (width_d / (width_d + width_v))
+    ends = np.empty((2, n_batch, n_links, n_points, 4))
     lo, hi = ends
     lo[..., 0] = 0.0
     np.minimum(s0c, svc, out=lo[..., 1])
     np.maximum(s0c, svc, out=hi[..., 2])
-    np.multiply(0.5, lo[..., 1] + hi[..., 2], out=lo[..., 2])
-    hi[..., 0], hi[..., 1], lo[..., 3], hi[..., 3] = lo[..., 1], lo[..., 2], hi[..., 2], 1.0
+    lo[..., 2] = split
+    hi[..., 0], hi[..., 1], lo[..., 3], hi[..., 3] = lo[..., 1], split, hi[..., 2], 1.0
     maps = np.empty((2, n_batch, n_links, n_points, 4))          # centre and width of each map
     centre, width = maps
     centre[..., :2] = np.where(d_first, s0, sv)[..., None]

@@ -262,3 +262,33 @@ def test_bad_arrays():
         danger_field({"eps": 0.1}, a, b, ja, jb, qd, points)
     with pytest.raises(ValueError, match="qd"):
         danger_field(params, a, b, ja, jb, np.array(["a", "b", "c", "d"]), points)
+
+
+def test_planar_arm_configurations():
+    """The planar arm: links through the base (v_s = 0 at a), points in the arm's plane."""
+    from dfgym.models import load_robot
+
+    robot = load_robot("planar2dof")
+    rng = np.random.default_rng(21)
+    step = 1e-6
+    for eps in (0.01, 0.1):
+        params = DangerFieldParams(eps=eps, **PAPER)
+        checked = 0
+        while checked < 40:
+            q, qd = rng.uniform(-2.5, 2.5, 2), rng.normal(scale=0.8, size=2)
+            kin = robot.kinematics(q)
+            points = np.c_[rng.uniform(-2, 2, (3, 2)), np.zeros(3)]
+            if segment_distance(kin.a, kin.b, points).min() < 0.05:
+                continue
+            checked += 1
+            res = danger_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points)
+            np.testing.assert_allclose(res.sdf, closed_form_sdf(eps, kin.a, kin.b, points), rtol=1e-9)
+            fd = np.empty_like(res.grad_sdf)
+            for i in range(2):
+                dq = np.eye(2)[i] * step
+                plus, minus = robot.kinematics(q + dq), robot.kinematics(q - dq)
+                fd[:, i] = (closed_form_sdf(eps, plus.a, plus.b, points) - closed_form_sdf(eps, minus.a, minus.b, points)) / (2 * step)
+            np.testing.assert_allclose(res.grad_sdf, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+            if checked % 8 == 0:
+                _, ddf = quad_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points)
+                np.testing.assert_allclose(res.ddf, ddf, rtol=1e-6)
