@@ -160,7 +160,8 @@ steepest descent stops at a local minimum 0.20 m from the goal (gradient norm 2e
 the goal is a global minimum of the FIRAS potential (U_rep = 0 in the elbow-down goal
 configuration, every SDF_j < SDF_t). The passivity controller reaches 2 cm at 48 s in the
 elbow-up goal configuration, whose link 2 passes 8.0 cm from a post: the smallest surface
-distance of the run. The trap holds in 50 of 50 seeded perturbations (FIRAS error >= 0.156 m)."""
+distance of the run. Over 50 seeded perturbations the trap holds in all (FIRAS error >= 0.156 m)
+and the passivity controller reaches 2 cm in all (at most 51.5 s), never closer than 5.3 cm."""
 
 DEFAULT_EPS = 0.1
 """eps of eq 1-2 for the planar envs. Evidence (scripts/design_planar_scenario.py): for
