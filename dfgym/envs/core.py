@@ -214,8 +214,13 @@ class DangerFieldEnv(gym.Env):
             "is_success": bool(success),
             "task_error": error,
             "action_clipped": clipped,
+            **self._task_info(),
         }
         return obs, info
+
+    def _task_info(self) -> dict:
+        """Task-specific entries of the info dict."""
+        return {}
 
     def _contacts(self) -> tuple[float, bool]:
         contacts = p.getContactPoints(bodyA=self.arm.body, physicsClientId=self._cid)

@@ -19,7 +19,9 @@ seed, with the human on a seeded script. Success: position error below
 times, the tool pointing down; the human walks in at about 7 s and leaves at about 33 s; a
 soft balloon (compliant contact) is put on the table at the first goal at the start of the
 third repetition. A leg ends when its goal is reached or after ``LEG_TIMEOUT`` s; the episode
-ends after the eighth leg. ``info["cycles"]`` counts completed repetitions.
+ends after the eighth leg, with ``is_success`` (all four repetitions done, reached or not);
+``info["cycles"]`` counts completed repetitions and ``info["goals_reached"]`` the legs whose
+goal was reached (the others timed out, e.g. pressing on the balloon).
 """
 
 from __future__ import annotations
@@ -182,6 +184,11 @@ class IRB140Env(DangerFieldEnv, EzPickle):
     def cycles(self) -> int:
         """Repetitions of the cycle completed so far (cycle task)."""
         return self._leg // 2
+
+    def _task_info(self) -> dict:
+        if self.task == "reach":
+            return {}
+        return {"cycles": self.cycles, "goals_reached": self.goals_reached}
 
     def _wrench(self) -> np.ndarray:
         """Contact force and torque (about the flange) on the wrist-sensor side, world axes."""
