@@ -34,7 +34,8 @@ class SimArm:
         }
         self.joints = [by_name[name] for name in model.joint_names]
         self.links = list(range(-1, p.getNumJoints(self.body, physicsClientId=client_id)))
-        self.velocity_cap = self.VELOCITY_CAP_FACTOR * model.qd_max
+        # Bullet keeps one speed cap per multibody (the last one set), so all joints share it.
+        self.velocity_cap = np.full(model.nq, self.VELOCITY_CAP_FACTOR * model.qd_max.max())
         for link in self.links:
             p.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0,
                              jointDamping=0.0, physicsClientId=client_id)
@@ -53,7 +54,7 @@ class SimArm:
 
     COLOR = (0.95, 0.55, 0.1, 1.0)
     VELOCITY_CAP_FACTOR = 2.0
-    """PyBullet clamps each joint speed at this multiple of the model's velocity limit."""
+    """PyBullet clamps every joint speed at this multiple of the model's largest velocity limit."""
 
     def reset(self, q: np.ndarray, qd: np.ndarray) -> None:
         """Teleport the joints to (q, qd)."""

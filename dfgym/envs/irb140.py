@@ -33,10 +33,16 @@ from gymnasium.utils import EzPickle
 
 from dfgym.danger_field import DangerFieldParams
 from dfgym.envs.core import DangerFieldEnv
-from dfgym.scenarios import DEFAULT_EPS
 from dfgym.sim.human import Human
 from dfgym.sim.human_scripts import FLOOR_Z, make_script
 
+IRB140_EPS = 1.0
+"""Default eps of eq 1-2 in the IRB-140 cell. Measured on IRB140Cycle-v0 (seed 0) under the
+passivity controller with section 6's gains: eps = 0.1 and 0.3 drive the 4 ms loop unstable
+while the human works beside the table (beta = 0.5 DDF makes the damping grow with the field:
+peak commands of 5e4-1e5 rad/s^2, the tool hits the table with about 1e4 N); eps = 1.0 completes
+the four repetitions with no collision, 6 of 8 goals reached (the 2 others pressed on the
+balloon, as in Fig. 7-8), peak contact force 52 N, minimum distance to the human 0.11 m."""
 CONTROL_DT = 0.004
 """Control and physics period (s), as the 4 ms loop of section 6."""
 ACCELERATION_SCALE = 40.0
@@ -76,7 +82,7 @@ class IRB140Env(DangerFieldEnv, EzPickle):
         task: str = "reach",
         human_script: str | None = None,
         human_params: dict | None = None,
-        eps: float = DEFAULT_EPS,
+        eps: float = IRB140_EPS,
         acceleration_scale: float = ACCELERATION_SCALE,
         render_mode: str | None = None,
     ) -> None:
