@@ -9,16 +9,17 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-DEFAULT_EPISODES = 5
+DEFAULT_EPISODES = 3
 """Seeds 0..4 per (env, policy) when neither --episodes nor --seeds is given."""
-DEFAULT_EPISODES_PER_ENV = {"dfgym/IRB140Cycle-v0": 3}
+DEFAULT_EPISODES_PER_ENV = {"dfgym/IRB140Cycle-v0": 2}
 """Fewer default seeds where episodes are long (the cycle: up to 60 s, 15,000 steps), so that
 the default benchmark stays under 5 minutes on 2 cores. Episodes are never shortened."""
 
 EVAL_HELP = """\
 Run policies on dfgym envs over seeds and print one table per env (policies as rows).
 Without options: every env id x every shipped policy (and random) x seeds 0..{n}
-(IRB140Cycle-v0: seeds 0..2, its episodes are 60 s long), full-length episodes.
+(IRB140Cycle-v0: seeds 0..1, it is deterministic but for the random policy), full-length
+episodes (up to 60 s each).
 
 Policies: a built-in name, or PATH.zip:ALGO for a Stable-Baselines3 file (ALGO: a2c, ppo,
 sac, td3; agents trained under FlattenObservation are fed flattened observations).

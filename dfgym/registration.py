@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-# name -> (entry point, keyword arguments, max_episode_steps)
+# name -> (entry point, keyword arguments, max_episode_steps). Time limits from the passivity
+# controller's measured convergence (4 ms steps): planar nominal and perturbed seeds reach the
+# 2 cm tolerance in 47-51 s (60 s allowed); IRB140Cycle's eight legs take 37-55 s (60 s).
 _SPECS = {
-    "PlanarReach-v0": ("dfgym.envs.planar:PlanarEnv", {}, 2500),
-    "PlanarMoving-v0": ("dfgym.envs.planar:PlanarEnv", {"moving": True}, 2500),
+    "PlanarReach-v0": ("dfgym.envs.planar:PlanarEnv", {}, 15000),
+    "PlanarMoving-v0": ("dfgym.envs.planar:PlanarEnv", {"moving": True}, 15000),
     "IRB140Reach-v0": ("dfgym.envs.irb140:IRB140Env", {"task": "reach"}, 2500),
     "IRB140Cycle-v0": ("dfgym.envs.irb140:IRB140Env", {"task": "cycle"}, 15000),
 }
