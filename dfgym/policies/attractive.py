@@ -1,0 +1,57 @@
+"""The attractive potential shared by every policy (section 4; eq 18-19).
+
+    U = 1/2 s / (s + zeta),   s = e^T K e,   K = blkdiag(k_p I, k_o I)                  (eq 18)
+    -(grad U)^T = zeta J^T / (s + zeta)^2 blkdiag(k_p I, k_o/2 I) [e_p; e_o]             (eq 19)
+
+``e = v^d - v(q)`` stacks the position error e_p and the difference of the unit quaternions
+(eta, eps) of goal and end effector, so its orientation part of s is
+``k_o |quat_d - quat|^2 = 2 k_o (1 - eta eta_d - eps . eps_d)``; eq 19 is its exact gradient,
+with ``e_o = eta eps_d - eta_d eps + eps x eps_d`` and J the geometric Jacobian (world axes). The
+goal quaternion's sign is chosen so that ``eta eta_d + eps . eps_d >= 0`` (the nearer of the
+two quaternions of the goal orientation).
+
+Goals: (2,) planar end-effector (x, y); (3,) position; (7,) position and unit quaternion
+(x, y, z, w), scalar last. Section 4's U = 1/2 |e|^2 / (|e|^2 + 1) is k_p = 1, zeta = 1.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from dfgym.models import KinematicsResult
+
+GOAL_SIZES = (2, 3, 7)
+
+
+class AttractiveTerm(NamedTuple):
+    """U (eq 18), -(grad U)^T (eq 19, shape (n,)) and the position error e_p at one configuration."""
+
+    potential: float
+    minus_gradient: np.ndarray
+    position_error: np.ndarray
+
+
+def attractive(kin: KinematicsResult, goal: np.ndarray, k_p: float, k_o: float, zeta: float) -> AttractiveTerm:
+    """U and -(grad U)^T of eq 18-19 for a goal of size 2, 3 or 7 (see the module docstring)."""
+    size = goal.shape[0]
+    if size == 7:  # scalar arithmetic on Python floats: much faster than on 3-vectors
+        e_p = goal[:3] - kin.ee_position
+        x, y, z, w = pin.Quaternion(kin.ee_rotation).coeffs().tolist()  # (x, y, z, w)
+        xd, yd, zd, wd = goal[3:].tolist()
+        if x * xd + y * yd + z * zd + w * wd < 0.0:
+            xd, yd, zd, wd = -xd, -yd, -zd, -wd
+        px, py, pz = e_p.tolist()
+        s = k_p * (px * px + py * py + pz * pz) + k_o * ((xd - x) ** 2 + (yd - y) ** 2 + (zd - z) ** 2 + (wd - w) ** 2)
+        h = 0.5 * k_o  # e_o = eta eps_d - eta_d eps + eps x eps_d, eta = w, eps = (x, y, z)
+        weighted = np.array([k_p * px, k_p * py, k_p * pz, h * (w * xd - wd * x + y * zd - z * yd),
+                             h * (w * yd - wd * y + z * xd - x * zd), h * (w * zd - wd * z + x * yd - y * xd)])
+        jac = kin.ee_jacobian
+    else:
+        e_p = goal - kin.ee_position[:size]
+        s = k_p * (e_p @ e_p)
+        weighted = k_p * e_p
+        jac = kin.ee_jacobian[:size]
+    return AttractiveTerm(0.5 * s / (s + zeta), (zeta / (s + zeta) ** 2) * (weighted @ jac), e_p)

@@ -1,0 +1,230 @@
+"""The interface every policy shares: built from an env, acting from the observation alone.
+
+``Policy.from_env(env, **params)`` reads ``robot_model``, ``danger_field_params``,
+``action_scale`` and ``control_mode`` from ``env.unwrapped``. ``command(obs)`` is the physical
+command (joint torque in N m on "torque" arms, joint-acceleration reference in rad/s^2 on
+"acceleration" arms, Fig. 4); ``predict`` is Stable-Baselines3's signature and returns
+``clip(command / action_scale, -1, 1)``. Observations with a leading batch axis on every key
+(as from a vector env) give (B, n) results.
+
+Every policy here has the attractive law of eq 18-19 and joint damping; its parameters carry the
+paper's names, with defaults from section 4 (planar arm) or section 6 (IRB-140).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dfgym.danger_field import DangerFieldParams
+from dfgym.models import KinematicsResult, RobotModel
+from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive
+
+CONTROL_MODES = ("torque", "acceleration")
+
+
+@dataclass(frozen=True)
+class FieldGain:
+    """A gain proportional to the danger field, as in section 6: ``alpha = factor * SDF`` or
+    ``beta = factor * DDF``, SDF and DDF being the totals over the points (``factor >= 0``)."""
+
+    factor: float
+
+    def __post_init__(self) -> None:
+        try:
+            factor = float(self.factor)
+        except (TypeError, ValueError):
+            raise ValueError(f"FieldGain factor must be a real number, got {self.factor!r}") from None
+        if not np.isfinite(factor) or factor < 0.0:
+            raise ValueError(f"FieldGain factor must be finite and >= 0, got {self.factor!r}")
+        object.__setattr__(self, "factor", factor)
+
+
+# Section 4 (planar arm) and section 6 (IRB-140) parameters, by robot name.
+PAPER_PARAMETERS = {
+    "planar2dof": dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0),
+    "irb140": dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5)),
+}
+
+
+def positive(name: str, value) -> float:
+    """``value`` as a float, or ValueError naming ``name`` unless finite and > 0."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not np.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return value
+
+
+def damping_matrix(k_d, n: int) -> np.ndarray:
+    """K_D as an (n, n) symmetric positive definite matrix from a scalar, a diagonal or a matrix."""
+    try:
+        k = np.asarray(k_d, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"k_d must be a real scalar, vector or matrix, got {k_d!r}") from None
+    if k.ndim == 0:
+        k = positive("k_d", k) * np.eye(n)
+    elif k.shape == (n,):
+        k = np.diag([positive("k_d", x) for x in k])
+    elif k.shape != (n, n):
+        raise ValueError(f"k_d must be a scalar, shape ({n},) or ({n}, {n}), got shape {k.shape}")
+    if not np.isfinite(k).all() or not np.allclose(k, k.T) or np.linalg.eigvalsh(k).min() <= 0.0:
+        raise ValueError("k_d must be symmetric positive definite (K_D = K_D^T > 0 in eq 9)")
+    return k
+
+
+class Policy:
+    """Base class: attractive law (eq 18-19) with damping K_D; subclasses add their own terms.
+
+    Parameters: ``gamma`` > 0, ``k_d`` (K_D: scalar, diagonal or SPD matrix), ``k_p``, ``k_o``,
+    ``zeta`` > 0 (eq 18), ``danger_field_params`` (eq 1-2). Defaults depend on the robot.
+    """
+
+    name = "policy"
+    uses_points = False  # whether the policy reads obs["points"]
+    uses_wrench = False  # whether the policy reads obs["wrench"] (on acceleration arms)
+
+    def __init__(
+        self,
+        robot_model: RobotModel,
+        danger_field_params: DangerFieldParams,
+        action_scale,
+        control_mode: str,
+        *,
+        gamma: float | None = None,
+        k_d=None,
+        k_p: float | None = None,
+        k_o: float | None = None,
+        zeta: float | None = None,
+    ) -> None:
+        if not isinstance(robot_model, RobotModel):
+            raise ValueError(f"robot_model must be a RobotModel, got {type(robot_model).__name__}")
+        if not isinstance(danger_field_params, DangerFieldParams):
+            raise ValueError(f"danger_field_params must be a DangerFieldParams, got {type(danger_field_params).__name__}")
+        if control_mode not in CONTROL_MODES:
+            raise ValueError(f"control_mode must be one of {CONTROL_MODES}, got {control_mode!r}")
+        n = robot_model.nq
+        scale = np.asarray(action_scale, dtype=np.float64)
+        if scale.shape != (n,) or not np.isfinite(scale).all() or (scale <= 0).any():
+            raise ValueError(f"action_scale must be {n} finite positive numbers, got {action_scale!r}")
+        self.robot = robot_model
+        self.n = n
+        self.danger_field_params = danger_field_params
+        self.action_scale = scale
+        self.control_mode = control_mode
+        self.gamma = positive("gamma", self.paper_default("gamma", gamma))
+        self.k_d = damping_matrix(self.paper_default("k_d", k_d), n)
+        self.k_p = positive("k_p", self.paper_default("k_p", k_p))
+        self.k_o = positive("k_o", self.paper_default("k_o", k_o))
+        self.zeta = positive("zeta", self.paper_default("zeta", zeta))
+        # the observation keys this policy reads
+        self._keys = ("q", "qd", "goal") + (("points",) if self.uses_points else ()) + (
+            ("wrench",) if self.uses_wrench and control_mode == "acceleration" else ())
+
+    def paper_default(self, name: str, value):
+        """``value``, or the paper's value of parameter ``name`` for this robot if it is None."""
+        if value is not None:
+            return value
+        if self.robot.name not in PAPER_PARAMETERS:
+            raise ValueError(f"{name}: no paper default for robot {self.robot.name!r} (known: "
+                             f"{', '.join(PAPER_PARAMETERS)}); pass it explicitly")
+        return PAPER_PARAMETERS[self.robot.name][name]
+
+    @classmethod
+    def from_env(cls, env, **params) -> Policy:
+        """Build from ``env.unwrapped``'s robot_model, danger_field_params, action_scale, control_mode."""
+        base = env.unwrapped
+        params.setdefault("danger_field_params", base.danger_field_params)
+        return cls(base.robot_model, action_scale=base.action_scale, control_mode=base.control_mode, **params)
+
+    # -- observation handling -------------------------------------------------------------
+
+    def _check_obs(self, obs) -> tuple[dict, bool]:
+        """The observation keys this policy reads, as float arrays, and whether they are batched.
+
+        Raises ValueError naming the key for a missing key or a wrong shape. Finiteness is
+        checked once, on the result (:meth:`_finite`).
+        """
+        if not hasattr(obs, "keys"):
+            raise ValueError(f"obs must be a dict observation, got {type(obs).__name__}")
+        out = {}
+        for key in self._keys:
+            if key not in obs:
+                raise ValueError(f"obs is missing key {key!r}")
+            try:
+                out[key] = np.asarray(obs[key], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"obs[{key!r}] must be an array of real numbers") from None
+        q, goal = out["q"], out["goal"]
+        batched = q.ndim == 2
+        lead = q.shape[:1] if batched else ()
+        goal_size = goal.shape[-1] if goal.ndim == len(lead) + 1 and goal.shape[-1] in GOAL_SIZES else "2|3|7"
+        expected = {"q": (*lead, self.n), "qd": (*lead, self.n), "goal": (*lead, goal_size), "wrench": (*lead, 6)}
+        if self.uses_points:
+            points = out["points"]
+            expected["points"] = (*lead, points.shape[len(lead)] if points.ndim == len(lead) + 2 else "m", 3)
+        for key in self._keys:
+            if out[key].shape != expected[key]:
+                raise ValueError(f"obs[{key!r}] must have shape {expected[key]}, got {out[key].shape}")
+        if goal_size == 7 and np.abs(np.einsum("...i,...i", goal[..., 3:], goal[..., 3:]) - 1.0).max() > 2e-6:
+            raise ValueError("obs['goal'][3:] must be a unit quaternion (x, y, z, w)")
+        return out, batched
+
+    def _finite(self, result: np.ndarray, obs: dict) -> np.ndarray:
+        """``result``, or ValueError naming the first non-finite observation key."""
+        if np.isfinite(result).all():
+            return result
+        for key in self._keys:
+            if not np.isfinite(obs[key]).all():
+                raise ValueError(f"obs[{key!r}] must be finite")
+        raise ValueError("the command overflowed: the observation is finite but too large")
+
+    # -- the interface --------------------------------------------------------------------
+
+    def command(self, obs) -> np.ndarray:
+        """Physical command (n,), or (B, n) for a batched observation."""
+        obs, batched = self._check_obs(obs)
+        if not batched:
+            return self._finite(self._command(obs), obs)
+        rows = [self._command({k: v[i] for k, v in obs.items()}) for i in range(len(obs["q"]))]
+        return self._finite(np.array(rows).reshape(-1, self.n), obs)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        """SB3's signature: normalised action clip(command / action_scale, -1, 1), and ``state``."""
+        return np.clip(self.command(obs) / self.action_scale, -1.0, 1.0), state
+
+    def storage(self, obs) -> np.ndarray | float:
+        """Storage function V of eq 10: gamma U + 1/2 qd^T B qd (B = I on acceleration arms,
+        Remark 4), plus the policy's own potential where it has one."""
+        obs, batched = self._check_obs(obs)
+        if not batched:
+            return float(self._finite(np.float64(self._storage(obs)), obs))
+        values = [self._storage({k: v[i] for k, v in obs.items()}) for i in range(len(obs["q"]))]
+        return self._finite(np.array(values, dtype=np.float64), obs)
+
+    def _storage(self, obs) -> float:
+        kin = self.robot.kinematics(obs["q"])
+        qd = obs["qd"]
+        b = self.robot.mass_matrix(obs["q"]) if self.control_mode == "torque" else np.eye(self.n)
+        return self.gamma * self._attractive(kin, obs["goal"]).potential + 0.5 * qd @ b @ qd + self._extra_potential(kin, obs)
+
+    def _extra_potential(self, kin: KinematicsResult, obs) -> float:
+        return 0.0
+
+    def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
+        return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
+
+    def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray) -> np.ndarray:
+        """-grad(potential) - K_D qd, plus g(q) on torque arms or J^T h_ext on acceleration arms."""
+        out = minus_grad - self.k_d @ obs["qd"]
+        if self.control_mode == "torque":
+            out += self.robot.gravity(obs["q"])
+        elif self.uses_wrench:
+            out += obs["wrench"] @ kin.ee_jacobian
+        return out
+
+    def _command(self, obs) -> np.ndarray:
+        raise NotImplementedError

@@ -1,0 +1,390 @@
+"""dfgym.policies against independent computations of eq 9, eq 17-20 and eq 10-14."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+from scipy.integrate import quad
+from scipy.spatial.transform import Rotation
+
+from dfgym.danger_field import DangerFieldParams, danger_field
+from dfgym.models import load_robot
+from dfgym.policies import (
+    POLICY_NAMES,
+    FieldGain,
+    FirasController,
+    PassivityController,
+    PDController,
+    firas_descent,
+    make_policy,
+)
+from dfgym.scenarios import DEFAULT_EPS, NOMINAL_PLANAR
+
+PLANAR = load_robot("planar2dof")
+IRB = load_robot("irb140")
+
+
+def fake_env(robot, control_mode, eps=DEFAULT_EPS, m=3, goal_size=2):
+    """The attributes and spaces a dfgym env exposes on ``unwrapped``."""
+    n = robot.nq
+    box = lambda *shape: spaces.Box(-np.inf, np.inf, shape, np.float64)  # noqa: E731
+    obs = dict(q=box(n), qd=box(n), goal=box(goal_size), points=box(m, 3), points_vel=box(m, 3), sdf=box(m), ddf=box(m))
+    if control_mode == "acceleration":
+        obs["wrench"] = box(6)
+    env = SimpleNamespace(
+        robot_model=robot,
+        danger_field_params=DangerFieldParams(eps=eps),
+        action_scale=np.full(n, 50.0) if control_mode == "torque" else np.asarray(robot.qd_max) * 5.0,
+        control_mode=control_mode,
+        control_dt=0.004,
+        observation_space=spaces.Dict(obs),
+        action_space=spaces.Box(-1.0, 1.0, (n,), np.float64),
+    )
+    env.unwrapped = env
+    return env
+
+
+# -- planar eq 9, from the paper with scipy quadrature ------------------------------------------
+
+
+def planar_segments(q):
+    """Wire model of the planar arm (eq 16 geometry): ends and their velocity maps (2 x 2 each)."""
+    c1, s1, c12, s12 = np.cos(q[0]), np.sin(q[0]), np.cos(q[0] + q[1]), np.sin(q[0] + q[1])
+    p1, p2 = np.array([c1, s1]), np.array([c1 + c12, s1 + s12])
+    j1 = np.array([[-s1, 0.0], [c1, 0.0]])
+    j2 = np.array([[-s1 - s12, -s12], [c1 + c12, c12]])
+    return [(np.zeros(2), p1, np.zeros((2, 2)), j1), (p1, p2, j1, j2)]
+
+
+def quad_sdf(eps, q, point):
+    total = 0.0
+    for a, b, _, _ in planar_segments(q):
+        f = lambda s: 1.0 / (eps + np.sum((point - a - s * (b - a)) ** 2))  # noqa: E731 (eq 1)
+        total += quad(f, 0.0, 1.0, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+    return total
+
+
+def quad_ddf_dqd(p, q, qd, point):
+    """Eq 5 integrated along both links (eq 3), for general lambda."""
+    out = np.zeros(2)
+    for a, b, ja, jb in planar_segments(q):
+        for k in range(2):
+
+            def f(s):
+                d = point - a - s * (b - a)
+                js = (1 - s) * ja + s * jb
+                v = js @ qd
+                dist, speed = np.linalg.norm(d), np.linalg.norm(v)
+                den = p.eps + dist ** (p.lambda3 + 1)
+                g = (p.lambda2 - 1) * speed ** (p.lambda2 - 2) * (v @ js) / speed * (dist * speed + d @ v) / den
+                g = g + speed ** (p.lambda2 - 2) * (dist * (v @ js) + speed * (d @ js)) / den
+                return g[k]
+
+            out[k] += quad(f, 0.0, 1.0, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+    return out
+
+
+def planar_u(q, goal):
+    e = goal - planar_segments(q)[1][1]
+    return 0.5 * (e @ e) / (e @ e + 1.0)
+
+
+def central_difference(f, q, h=1e-5):
+    return np.array([(f(q + h * e) - f(q - h * e)) / (2 * h) for e in np.eye(len(q))])
+
+
+def random_planar_state(rng, m=3, clearance=0.05):
+    q = rng.uniform(-2.5, 2.5, 2)
+    qd = rng.normal(scale=0.8, size=2)
+    goal = rng.uniform(-1.4, 1.4, 2)
+    pts = []
+    while len(pts) < m:
+        x = rng.uniform(-2.0, 2.0, 2)
+        dist = min(np.linalg.norm(x - a - np.clip((x - a) @ (b - a), 0, 1) * (b - a)) for a, b, _, _ in planar_segments(q))
+        if dist > clearance:
+            pts.append(x)
+    return q, qd, goal, np.array(pts)
+
+
+def planar_eq9_error(eps, seed):
+    """Relative error of the planar command against eq 9 by quadrature and finite differences."""
+    rng = np.random.default_rng(seed)
+    q, qd, goal, pts = random_planar_state(rng)
+    policy = PassivityController.from_env(fake_env(PLANAR, "torque", eps=eps))
+    obs = dict(q=q, qd=qd, goal=goal, points=np.c_[pts, np.zeros(len(pts))])
+    p = policy.danger_field_params
+    grad_sdf = sum(central_difference(lambda x: quad_sdf(eps, x, r), q) for r in pts)
+    ddf_dqd = sum(quad_ddf_dqd(p, q, qd, r) for r in pts)
+    minus_grad_u = -central_difference(lambda x: planar_u(x, goal), q)
+    steer = (np.eye(2) * (qd @ qd) - np.outer(qd, qd)) @ grad_sdf
+    expected = 10.0 * minus_grad_u - 5.0 * steer - 10.0 * qd - 5.0 * ddf_dqd  # section 4 gains, g = 0
+    return np.linalg.norm(policy.command(obs) - expected) / np.linalg.norm(expected)
+
+
+@pytest.mark.parametrize("eps", [0.01, DEFAULT_EPS])
+@pytest.mark.parametrize("seed", range(3))
+def test_planar_command_is_eq9(eps, seed):
+    assert planar_eq9_error(eps, seed) <= 1e-6
+
+
+# -- eq 20 on the IRB-140 -----------------------------------------------------------------------
+
+
+def random_irb_state(rng, m=6):
+    q = rng.uniform(IRB.q_lower, IRB.q_upper) * 0.8
+    qd = rng.normal(scale=0.5, size=6)
+    goal_quat = Rotation.random(random_state=rng).as_quat()  # (x, y, z, w)
+    goal = np.r_[rng.uniform([0.3, -0.5, 0.1], [0.7, 0.5, 0.6]), goal_quat]
+    pts = rng.uniform([-0.5, -1.0, 0.0], [1.2, 1.0, 1.8], (m, 3))
+    wrench = rng.normal(scale=[10, 10, 10, 1, 1, 1])
+    return dict(q=q, qd=qd, goal=goal, points=pts, wrench=wrench)
+
+
+def pose_u(q, goal, k_p, k_o, zeta):
+    """Eq 18 with e = v^d - v(q): position error and quaternion difference (sign-aligned)."""
+    kin = IRB.kinematics(q)
+    quat = Rotation.from_matrix(kin.ee_rotation).as_quat()
+    quat_d = goal[3:] if goal[3:] @ quat >= 0 else -goal[3:]
+    e_p, e_q = goal[:3] - kin.ee_position, quat_d - quat
+    s = k_p * e_p @ e_p + k_o * e_q @ e_q
+    return 0.5 * s / (s + zeta)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_acceleration_command_is_eq20(seed):
+    rng = np.random.default_rng(seed)
+    obs = random_irb_state(rng)
+    policy = PassivityController.from_env(fake_env(IRB, "acceleration", eps=0.1, m=6, goal_size=7))
+    q, qd, goal = obs["q"], obs["qd"], obs["goal"]
+    gamma, k_p, k_o, zeta, k_d = 200.0, 0.5, 1.0, 0.1, 40.0  # section 6
+    kin = IRB.kinematics(q)
+    # Eq 19 by hand: quaternions from scipy (scalar last), e_o = eta eps_d - eta_d eps + eps x eps_d.
+    quat = Rotation.from_matrix(kin.ee_rotation).as_quat()
+    quat_d = goal[3:] if goal[3:] @ quat >= 0 else -goal[3:]
+    eps, eta, eps_d, eta_d = quat[:3], quat[3], quat_d[:3], quat_d[3]
+    e_p = goal[:3] - kin.ee_position
+    e_o = eta * eps_d - eta_d * eps + np.cross(eps, eps_d)
+    s = k_p * e_p @ e_p + k_o * (quat_d - quat) @ (quat_d - quat)
+    minus_grad_u = zeta * kin.ee_jacobian.T @ np.r_[k_p * e_p, 0.5 * k_o * e_o] / (s + zeta) ** 2
+    field = danger_field(DangerFieldParams(eps=0.1), kin.a, kin.b, kin.ja, kin.jb, qd, obs["points"])
+    alpha, beta = 0.5 * field.sdf.sum(), 0.5 * field.ddf.sum()
+    grad_sdf = field.grad_sdf.sum(axis=0)
+    p_perp = np.eye(6) * (qd @ qd) - np.outer(qd, qd)
+    expected = (kin.ee_jacobian.T @ obs["wrench"] + gamma * minus_grad_u - k_d * qd
+                - alpha * p_perp @ grad_sdf - beta * field.ddf_dqd.sum(axis=0))
+    got = policy.command(obs)
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+    # eq 19 is the gradient of eq 18, and the goal quaternion's sign does not matter.
+    fd = -central_difference(lambda x: pose_u(x, goal, k_p, k_o, zeta), q, h=1e-6)
+    np.testing.assert_allclose(minus_grad_u, fd, rtol=1e-6, atol=1e-8)
+    flipped = dict(obs, goal=np.r_[goal[:3], -goal[3:]])
+    np.testing.assert_allclose(policy.command(flipped), got, rtol=1e-12, atol=1e-12)
+
+
+# -- structure of eq 9 ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("robot, mode, goal_size", [(PLANAR, "torque", 2), (IRB, "acceleration", 7)])
+def test_steering_term_does_no_work(robot, mode, goal_size):
+    """qd . (-alpha P(qd) grad SDF^T) = 0 (eq 11-12): the steering term changes no energy."""
+    rng = np.random.default_rng(5)
+    env = fake_env(robot, mode, m=6, goal_size=goal_size)
+    for alpha in (5.0, FieldGain(0.5)):
+        steer = PassivityController.from_env(env, alpha=alpha, beta=0.0)
+        plain = PassivityController.from_env(env, alpha=0.0, beta=0.0)
+        for _ in range(10):
+            obs = random_irb_state(rng) if robot is IRB else dict(
+                zip(("q", "qd", "goal", "points"), random_planar_state(rng, m=6)))
+            if robot is PLANAR:
+                obs["points"] = np.c_[obs["points"], np.zeros(6)]
+            diff = steer.command(obs) - plain.command(obs)
+            assert np.linalg.norm(diff) > 1e-6
+            assert abs(obs["qd"] @ diff) <= 1e-12 * np.linalg.norm(diff) * np.linalg.norm(obs["qd"])
+
+
+def test_storage_decreases_along_planar_closed_loop():
+    """Theorem 3.3 / eq 12 and 14: dV/dt = -qd^T K_D qd - beta lambda2 DDF <= 0.
+
+    Eq 8 (T_ext = 0) under eq 9 evaluated continuously, by RK4 at 1 ms, with the dissipation
+    integrated alongside as a fifth state W. RK4's local error is O(h^5), about 1e-13 here:
+    V must never increase by more than 1e-10 per step, and V(0) - V(t) must equal W(t) to 1e-6
+    (measured 2.4e-7: the quadrature nodes of the danger field move with the state, so the
+    right-hand side is only piecewise smooth).
+    """
+    scenario = NOMINAL_PLANAR
+    policy = PassivityController.from_env(fake_env(PLANAR, "torque"))
+    goal, points, params = np.array(scenario.goal), scenario.points, policy.danger_field_params
+
+    def f(x):
+        q, qd = x[:2], x[2:4]
+        tau = policy.command(dict(q=q, qd=qd, goal=goal, points=points))
+        qdd = np.linalg.solve(PLANAR.mass_matrix(q), tau - PLANAR.coriolis(q, qd) @ qd)
+        kin = PLANAR.kinematics(q)
+        ddf = danger_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points).ddf.sum()
+        return np.r_[qd, qdd, qd @ (10.0 * qd) + 5.0 * 2.0 * ddf]  # K_D = 10 I, beta = 5, lambda2 = 2
+
+    def storage(x):
+        return policy.storage(dict(q=x[:2], qd=x[2:4], goal=goal, points=points))
+
+    x = np.r_[scenario.start_q, 0.6, -0.9, 0.0]  # moving, so the DDF terms act
+    dt = 1e-3
+    v0 = v = storage(x)
+    increases = []
+    for _ in range(1500):
+        k1 = f(x)
+        k2 = f(x + dt / 2 * k1)
+        k3 = f(x + dt / 2 * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        v_new = storage(x)
+        increases.append(v_new - v)
+        v = v_new
+    assert max(increases) <= 1e-10
+    assert v < 0.9 * v0
+    assert v0 - v == pytest.approx(x[4], rel=1e-6)
+
+
+# -- FIRAS and PD -----------------------------------------------------------------------------
+
+
+def test_firas_command_is_minus_gradient_of_its_potential():
+    rng = np.random.default_rng(7)
+    policy = FirasController.from_env(fake_env(PLANAR, "torque"))
+    pd = PDController.from_env(fake_env(PLANAR, "torque"))
+    active = 0
+    for _ in range(10):
+        q, _, goal, _ = random_planar_state(rng)
+        a, b, _, _ = planar_segments(q)[rng.integers(2)]
+        normal = np.array([a[1] - b[1], b[0] - a[0]])  # unit: the links are 1 m long
+        on_link = a + rng.uniform(0.2, 0.8) * (b - a)
+        pts = np.c_[on_link + np.outer(rng.uniform(0.1, 0.3, 3) * rng.choice([-1, 1], 3), normal), np.zeros(3)]
+        qd = rng.normal(size=2)
+        obs = dict(q=q, qd=qd, goal=goal, points=pts)
+        potential = lambda x: policy.storage(dict(obs, q=x, qd=np.zeros(2)))  # noqa: E731 (gamma U + U_rep)
+        expected = -central_difference(potential, q, h=1e-6) - 10.0 * qd
+        np.testing.assert_allclose(policy.command(obs), expected, rtol=1e-6, atol=1e-6)
+        kin = PLANAR.kinematics(q)
+        sdf = danger_field(policy.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, pts).sdf
+        active += (sdf >= 5.0).any()
+        if not (sdf >= 5.0).any():
+            np.testing.assert_allclose(policy.command(obs), pd.command(obs), rtol=1e-12)
+    assert active >= 2  # the repulsion was tested, not only the attraction
+
+
+def test_pd_is_attractive_law_with_damping():
+    rng = np.random.default_rng(8)
+    policy = PDController.from_env(fake_env(PLANAR, "torque"), gamma=3.0, k_d=[2.0, 4.0])
+    q, qd, goal, _ = random_planar_state(rng)
+    expected = -3.0 * central_difference(lambda x: planar_u(x, goal), q) - np.array([2.0, 4.0]) * qd
+    np.testing.assert_allclose(policy.command(dict(q=q, qd=qd, goal=goal)), expected, rtol=1e-7)
+
+
+def test_firas_descent_is_trapped_on_nominal_scenario():
+    """Section 4 / Fig. 3: steepest descent on eq 17 stops at a stationary point short of the goal."""
+    s = NOMINAL_PLANAR
+    result = firas_descent(PLANAR, s.goal, s.points, s.start_q, DangerFieldParams(eps=DEFAULT_EPS))
+    assert result.error > 0.1
+    assert result.gradient_norm < 1e-3
+    np.testing.assert_array_equal(result.path[0], s.start_q)
+
+
+# -- interface --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", POLICY_NAMES)
+@pytest.mark.parametrize("robot, mode, goal_size", [(PLANAR, "torque", 2), (IRB, "acceleration", 7)])
+def test_batched_predict_equals_loop(name, robot, mode, goal_size):
+    rng = np.random.default_rng(9)
+    env = fake_env(robot, mode, m=6, goal_size=goal_size)
+    policy = make_policy(name, env)
+    singles = []
+    for _ in range(4):
+        obs = env.observation_space.sample()
+        obs["q"] = rng.uniform(robot.q_lower, robot.q_upper) * 0.8
+        obs["qd"] = rng.normal(size=robot.nq)
+        obs["points"] = rng.uniform(-1.5, 1.5, (6, 3))
+        obs["goal"] = rng.uniform(-0.5, 0.5, goal_size) + (1.0 if goal_size == 2 else 0.0)
+        if goal_size == 7:
+            obs["goal"][3:] = Rotation.random(random_state=rng).as_quat()
+        singles.append(obs)
+    batch = {k: np.stack([o[k] for o in singles]) for k in singles[0]}
+    actions, state = policy.predict(batch, state="s", episode_start=np.ones(4, bool))
+    assert state == "s" and actions.shape == (4, robot.nq)
+    expected = np.stack([policy.predict(o)[0] for o in singles])
+    np.testing.assert_array_equal(actions, expected)
+    assert np.all(np.abs(actions) <= 1.0)
+    np.testing.assert_allclose(policy.command(batch), np.stack([policy.command(o) for o in singles]))
+    np.testing.assert_allclose(policy.storage(batch), [policy.storage(o) for o in singles])
+    np.testing.assert_array_equal(actions, np.clip(policy.command(batch) / env.action_scale, -1, 1))
+
+
+def test_defaults_are_the_papers():
+    planar = PassivityController.from_env(fake_env(PLANAR, "torque"))
+    assert (planar.gamma, planar.alpha, planar.beta, planar.zeta, planar.k_p) == (10.0, 5.0, 5.0, 1.0, 1.0)
+    np.testing.assert_array_equal(planar.k_d, 10.0 * np.eye(2))
+    irb = PassivityController.from_env(fake_env(IRB, "acceleration", goal_size=7))
+    assert (irb.gamma, irb.k_p, irb.k_o, irb.zeta) == (200.0, 0.5, 1.0, 0.1)
+    assert irb.alpha == FieldGain(0.5) and irb.beta == FieldGain(0.5)
+    np.testing.assert_array_equal(irb.k_d, 40.0 * np.eye(6))
+
+
+def test_unknown_policy_name_lists_known():
+    with pytest.raises(ValueError, match="passivity.*firas.*pd"):
+        make_policy("sac", fake_env(PLANAR, "torque"))
+
+
+@pytest.mark.parametrize(
+    "cls, param, value",
+    [
+        (PassivityController, "gamma", -1.0),
+        (PassivityController, "k_d", -10.0),
+        (PassivityController, "k_d", [[1.0, 2.0], [2.0, 1.0]]),
+        (PassivityController, "alpha", -5.0),
+        (PassivityController, "beta", -5.0),
+        (PassivityController, "zeta", 0.0),
+        (PassivityController, "k_p", -0.5),
+        (PassivityController, "k_o", np.nan),
+        (FirasController, "sdf_threshold", -5.0),
+        (PDController, "gamma", "big"),
+        (PDController, "k_d", "big"),
+        (PDController, "k_d", [1.0, 2.0, 3.0]),
+        (PassivityController, "alpha", "field"),
+    ],
+)
+def test_bad_gains_raise_naming_the_argument(cls, param, value):
+    with pytest.raises(ValueError, match=param):
+        cls.from_env(fake_env(PLANAR, "torque"), **{param: value})
+    for bad in (-0.5, "half"):
+        with pytest.raises(ValueError, match="factor"):
+            FieldGain(bad)
+
+
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        (dict(q=np.zeros(3)), "q"),
+        (dict(qd=np.zeros((2, 1))), "qd"),
+        (dict(goal=np.zeros(4)), "goal"),
+        (dict(points=np.zeros((3, 2))), "points"),
+        (dict(q=np.array([0.0, np.nan])), "q"),
+        (dict(goal=None), "goal"),
+    ],
+)
+def test_bad_observations_raise_naming_the_key(change, key):
+    policy = PassivityController.from_env(fake_env(PLANAR, "torque"))
+    obs = dict(q=np.zeros(2), qd=np.zeros(2), goal=np.array([1.0, 1.0]), points=np.ones((3, 3)))
+    with pytest.raises(ValueError, match=key):
+        policy.command({**obs, **change})
+    with pytest.raises(ValueError, match="points"):
+        policy.command({k: v for k, v in obs.items() if k != "points"})
+    with pytest.raises(ValueError, match="obs"):
+        policy.command(np.zeros(2))
+
+
+def test_non_unit_goal_quaternion_raises():
+    policy = PassivityController.from_env(fake_env(IRB, "acceleration", goal_size=7))
+    obs = random_irb_state(np.random.default_rng(0))
+    obs["goal"][3:] *= 2.0
+    with pytest.raises(ValueError, match="quaternion"):
+        policy.command(obs)
