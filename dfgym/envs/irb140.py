@@ -42,7 +42,9 @@ passivity controller with section 6's gains: eps = 0.1 and 0.3 drive the 4 ms lo
 while the human works beside the table (beta = 0.5 DDF makes the damping grow with the field:
 peak commands of 5e4-1e5 rad/s^2, the tool hits the table with about 1e4 N); eps = 1.0 completes
 the four repetitions with no collision, 6 of 8 goals reached (the 2 others pressed on the
-balloon, as in Fig. 7-8), peak contact force 52 N, minimum distance to the human 0.11 m."""
+balloon, as in Fig. 7-8), peak contact force 52 N, minimum distance to the human 0.11 m; eps =
+0.5 and 2.0 do too (minimum distance 0.17 and 0.07 m): 1.0 keeps a margin from the unstable
+range and from the weaker field."""
 CONTROL_DT = 0.004
 """Control and physics period (s), as the 4 ms loop of section 6."""
 ACCELERATION_SCALE = 40.0
