@@ -35,6 +35,7 @@ from dfgym.envs.irb140 import CYCLE_GOALS, LEG_TIMEOUT, POSITION_TOLERANCE, REPE
 from dfgym.envs.planar import SUCCESS_TOLERANCE
 from dfgym.metrics import max_storage_increase, passivity_slack
 from dfgym.policies import PassivityController, firas_descent
+from dfgym.scenarios import link_surface_distance
 from dfgym.sim.human_scripts import CELL_RADIUS
 
 # Integration error of the storage V (eq 10) per 4 ms control step without external forces.
@@ -209,6 +210,13 @@ def test_firas_trapped_while_passivity_reaches_goal():
     print(f"\nFIRAS descent: {len(result.path)} iterates, final error {result.error:.4f} m, "
           f"gradient norm {result.gradient_norm:.3g}, potential {result.potential:.4f}")
     assert result.error > 5 * SUCCESS_TOLERANCE  # measured 0.202 m
+    # what eq 17 does not guarantee either, measured: the descent's iterates cut through a post
+    # (surface clearance -0.064 m at iterate 5: the repulsion of eq 17 is bounded, SDF_j <= 1/eps
+    # per segment, and gamma U outweighs it); the local minimum itself is clear of the posts
+    clearance = np.array([link_surface_distance(q, base.scenario.obstacles) for q in result.path])
+    print(f"FIRAS descent clearance: min {clearance.min():.4f} m at iterate {clearance.argmin()}, "
+          f"final {clearance[-1]:.4f} m")
+    assert clearance[-1] > 0.1  # measured 0.190 m
     assert result.gradient_norm < 1e-5  # a stationary point (measured 1.6e-7)
 
     def potential(q):
