@@ -9,11 +9,12 @@ import gymnasium as gym
 
 # name -> (entry point, keyword arguments, max_episode_steps). Time limits from the passivity
 # controller's measured convergence (4 ms steps): planar nominal and perturbed seeds reach the
-# 2 cm tolerance in 47-51 s (60 s allowed); IRB140Cycle's eight legs take 37-55 s (60 s).
+# 2 cm tolerance in 47-51 s (60 s allowed); IRB140Reach seeds 0-7 take 2.6-32 s (40 s);
+# IRB140Cycle's eight legs take 34-55 s (60 s).
 _SPECS = {
     "PlanarReach-v0": ("dfgym.envs.planar:PlanarEnv", {}, 15000),
     "PlanarMoving-v0": ("dfgym.envs.planar:PlanarEnv", {"moving": True}, 15000),
-    "IRB140Reach-v0": ("dfgym.envs.irb140:IRB140Env", {"task": "reach"}, 2500),
+    "IRB140Reach-v0": ("dfgym.envs.irb140:IRB140Env", {"task": "reach"}, 10000),
     "IRB140Cycle-v0": ("dfgym.envs.irb140:IRB140Env", {"task": "cycle"}, 15000),
 }
 

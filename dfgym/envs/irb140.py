@@ -57,6 +57,8 @@ DOWN = (0.0, 1.0, 0.0, 0.0)
 """Tool-down orientation, (x, y, z, w): half a turn about y (tool0's z axis along -z)."""
 CYCLE_START = (0.3805, 0.8507, 0.1724, 0.0, 0.5477, 0.3805)
 """Joint configuration with the tool at the second goal, pointing down (by Pinocchio IK)."""
+WRIST_MARGIN = 0.5
+"""Random reach goals keep |q5| above this (rad): near q5 = 0 convergence crawls."""
 REPETITIONS = 4
 LEG_TIMEOUT = 8.0
 """A leg of the cycle ends after this long (s) even if its goal is not reached (contact)."""
@@ -134,14 +136,20 @@ class IRB140Env(DangerFieldEnv, EzPickle):
         return q0
 
     def _random_reach(self, rng) -> tuple[np.ndarray, np.ndarray]:
-        """A start near CYCLE_START and a goal pose reachable above the table, away from both."""
+        """A start near CYCLE_START and the pose of a random configuration as the goal.
+
+        The goal configuration keeps the tool 5-60 cm above the table, 0.3-0.75 m from the base
+        axis on the table's side, every joint above the table, and the wrist at least
+        ``WRIST_MARGIN`` rad from its singularity (q5 = 0).
+        """
         model = self.robot_model
         q0 = np.array(CYCLE_START) + rng.uniform(-0.2, 0.2, size=6)
         while True:
             q = rng.uniform(model.q_lower, model.q_upper) * [0.5, 0.6, 0.6, 0.5, 0.7, 0.5]
             kin = model.kinematics(q)
             x, y, z = kin.ee_position
-            if 0.05 < z < 0.6 and 0.3 < np.hypot(x, y) < 0.75 and kin.a[1:, 2].min() > 0.05 and x > 0.1:
+            if (0.05 < z < 0.6 and 0.3 < np.hypot(x, y) < 0.75 and kin.a[1:, 2].min() > 0.05
+                    and x > 0.1 and abs(q[4]) > WRIST_MARGIN):
                 return q0, np.array([x, y, z, *rotation_quaternion(kin.ee_rotation)])
 
     def _set_goal(self, goal: np.ndarray) -> None:
