@@ -166,10 +166,7 @@ class World:
         rgba: Sequence[float] = _GREY,
     ) -> int:
         """A capsule along its local z axis: ``length`` (m) between the two cap centres."""
-        _check_positive("radius", radius)
-        _check_positive("length", length)
-        return self._create(pybullet.GEOM_CAPSULE, dict(radius=radius, height=length),
-                            dict(radius=radius, length=length), position, orientation, mass, rgba)
+        return self._create_axial(pybullet.GEOM_CAPSULE, radius, length, position, orientation, mass, rgba)
 
     def create_cylinder(
         self,
@@ -181,10 +178,14 @@ class World:
         rgba: Sequence[float] = _GREY,
     ) -> int:
         """A cylinder along its local z axis, ``height`` (m) long, centred on ``position``."""
+        return self._create_axial(pybullet.GEOM_CYLINDER, radius, height, position, orientation, mass, rgba)
+
+    def _create_axial(self, geom: int, radius: float, length: float, position, orientation, mass, rgba) -> int:
+        """A capsule or cylinder: PyBullet names its length ``height`` in collision shapes."""
         _check_positive("radius", radius)
-        _check_positive("height", height)
-        return self._create(pybullet.GEOM_CYLINDER, dict(radius=radius, height=height),
-                            dict(radius=radius, length=height), position, orientation, mass, rgba)
+        _check_positive("length", length)
+        return self._create(geom, dict(radius=radius, height=length), dict(radius=radius, length=length),
+                            position, orientation, mass, rgba)
 
     def create_marker(self, radius: float, position: Sequence[float],
                       rgba: Sequence[float] = (0.1, 0.8, 0.2, 0.6)) -> int:
