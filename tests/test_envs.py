@@ -160,21 +160,27 @@ def test_bad_actions(env_id):
         env.unwrapped.reset()
 
 
-def trajectory_digest(env_id: str, seed: int, steps: int = 100) -> str:
-    """SHA-256 of a seeded random-action rollout's observations, rewards and infos."""
+def digest(trace) -> str:
+    """SHA-256 of a rollout's observations, rewards, flags and infos, bit for bit."""
     import hashlib
 
-    env = gym.make(env_id)
-    digest = hashlib.sha256()
-    for item in rollout(env, seed=seed, steps=steps, action_seed=seed):
-        for obs in item if isinstance(item, tuple) else (item,):
-            if isinstance(obs, dict):
-                for value in obs.values():
-                    digest.update(np.ascontiguousarray(value).tobytes())
+    sha = hashlib.sha256()
+    for item in trace:
+        for part in item if isinstance(item, tuple) else (item,):
+            if isinstance(part, dict):
+                for value in part.values():
+                    sha.update(np.ascontiguousarray(value).tobytes())
             else:
-                digest.update(repr(obs).encode())
+                sha.update(repr(part).encode())
+    return sha.hexdigest()
+
+
+def trajectory_digest(env_id: str, seed: int, steps: int = 100) -> str:
+    """Digest of a seeded random-action rollout in a fresh env."""
+    env = gym.make(env_id)
+    result = digest(rollout(env, seed=seed, steps=steps, action_seed=seed))
     env.close()
-    return digest.hexdigest()
+    return result
 
 
 def test_same_seed_same_trajectory_across_processes(env_id):

@@ -125,3 +125,22 @@ def test_async_worker_crash_surfaces_in_parent():
     with pytest.raises(AttributeError):
         envs.call_wait(timeout=30)
     envs.close(terminate=True)
+
+
+@pytest.mark.parametrize("env_id", dfgym.ENV_IDS)
+def test_twenty_seeds_bit_identical_across_runs_and_processes(env_id):
+    """20 seeds x 2 runs in one env (in opposite orders, so each episode follows one of another
+    seed) give identical trajectories, and a spawned process gives them too."""
+    import multiprocessing
+
+    from test_envs import digest, rollout, trajectory_digest
+
+    seeds = list(range(20))
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        remote = pool.starmap_async(trajectory_digest, [(env_id, seed, 50) for seed in seeds])
+        env = gym.make(env_id)
+        first = {seed: digest(rollout(env, seed=seed, steps=50, action_seed=seed)) for seed in seeds}
+        second = {seed: digest(rollout(env, seed=seed, steps=50, action_seed=seed)) for seed in reversed(seeds)}
+        env.close()
+        assert first == second
+        assert remote.get(timeout=600) == [first[seed] for seed in seeds]
