@@ -27,12 +27,12 @@ goal was reached (the others timed out, e.g. pressing on the balloon).
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pybullet as p
 from gymnasium.utils import EzPickle
 
 from dfgym.danger_field import DangerFieldParams
 from dfgym.envs.core import DangerFieldEnv
+from dfgym.rotations import quaternion_from_matrix
 from dfgym.sim.human import Human
 from dfgym.sim.human_scripts import FLOOR_Z, make_script
 
@@ -223,5 +223,4 @@ class IRB140Env(DangerFieldEnv, EzPickle):
 
 def rotation_quaternion(rotation: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0."""
-    quaternion = pin.Quaternion(rotation).coeffs()
-    return -quaternion if quaternion[3] < 0 else quaternion
+    return np.array(quaternion_from_matrix(rotation))

@@ -19,9 +19,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from dfgym.models import KinematicsResult
+from dfgym.rotations import quaternion_from_matrix
 
 GOAL_SIZES = (2, 3, 7)
 
@@ -39,7 +39,7 @@ def attractive(kin: KinematicsResult, goal: np.ndarray, k_p: float, k_o: float, 
     size = goal.shape[0]
     if size == 7:  # scalar arithmetic on Python floats: much faster than on 3-vectors
         e_p = goal[:3] - kin.ee_position
-        x, y, z, w = pin.Quaternion(kin.ee_rotation).coeffs().tolist()  # (x, y, z, w)
+        x, y, z, w = quaternion_from_matrix(kin.ee_rotation)
         xd, yd, zd, wd = goal[3:].tolist()
         if x * xd + y * yd + z * zd + w * wd < 0.0:
             xd, yd, zd, wd = -xd, -yd, -zd, -wd
