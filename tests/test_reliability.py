@@ -144,3 +144,49 @@ def test_twenty_seeds_bit_identical_across_runs_and_processes(env_id):
         env.close()
         assert first == second
         assert remote.get(timeout=600) == [first[seed] for seed in seeds]
+
+
+def test_action_of_wrong_dtype():
+    env = gym.make("dfgym/PlanarReach-v0")
+    env.reset(seed=0)
+    for bad in (["a", "b"], np.array([1 + 2j, 0j]), {"torque": 1.0}):
+        with pytest.raises((ValueError, TypeError), match="action"):
+            env.step(bad)
+    env.close()
+
+
+def test_wrong_algorithm_model_file(tmp_path):
+    from gymnasium.wrappers import FlattenObservation
+    from stable_baselines3 import PPO
+
+    from dfgym.agents import load_sb3
+
+    env = FlattenObservation(gym.make("dfgym/PlanarReach-v0"))
+    path = tmp_path / "ppo.zip"
+    PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu").save(path)
+    env.close()
+    with pytest.raises(ValueError, match="not a valid Stable-Baselines3 SAC model"):
+        load_sb3(str(path), "sac")
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    start=st.tuples(st.floats(-3.2, 3.2), st.floats(-3.0, 3.0)),
+    goal=st.tuples(st.floats(-2.5, 2.5), st.floats(-2.5, 2.5)),
+    obstacle=st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-0.1, 0.3)),
+    seed=st.integers(0, 1000),
+)
+def test_random_scenarios_are_rejected_or_run_inside_the_space(start, goal, obstacle, seed):
+    from dfgym.scenarios import PlanarScenario
+
+    try:
+        scenario = PlanarScenario(start_q=start, goal=goal, obstacles=(obstacle,))
+    except ValueError:
+        return  # rejected with a message naming the field (checked in test_out_of_range_scenarios)
+    env = gym.make("dfgym/PlanarReach-v0", scenario=scenario, perturb=False)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        obs, reward, *_ = env.step(rng.uniform(-1, 1, 2))
+        assert env.observation_space.contains(obs) and np.isfinite(reward)
+    env.close()

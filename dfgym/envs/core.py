@@ -165,7 +165,10 @@ class DangerFieldEnv(gym.Env):
         self._check_open()
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (the episode has ended or not yet begun)")
-        action = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
+        if raw.dtype.kind not in "biuf":
+            raise ValueError(f"action must be an array of real numbers, got dtype {raw.dtype}")
+        action = raw.astype(np.float64, copy=False)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         if not np.isfinite(action).all():
