@@ -190,3 +190,19 @@ def test_random_scenarios_are_rejected_or_run_inside_the_space(start, goal, obst
         obs, reward, *_ = env.step(rng.uniform(-1, 1, 2))
         assert env.observation_space.contains(obs) and np.isfinite(reward)
     env.close()
+
+
+class _DiesOnStep(gym.Wrapper):
+    """Kills its worker process on the first step, as a segfault in PyBullet would."""
+
+    def step(self, action):
+        os._exit(3)
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_async_worker_death_raises_in_parent():
+    envs = gym.vector.AsyncVectorEnv([lambda: _DiesOnStep(gym.make("dfgym/PlanarReach-v0"))] * 2)
+    envs.reset(seed=0)
+    with pytest.raises(Exception):  # EOFError / BrokenPipeError from the dead worker's pipe
+        envs.step(envs.action_space.sample())
+    envs.close(terminate=True)
