@@ -205,4 +205,7 @@ def test_async_worker_death_raises_in_parent():
     envs.reset(seed=0)
     with pytest.raises(Exception):  # EOFError / BrokenPipeError from the dead worker's pipe
         envs.step(envs.action_space.sample())
-    envs.close(terminate=True)
+    for process in envs.processes:  # its pipes are broken: close() itself would raise
+        process.terminate()
+        process.join()
+    envs.closed = True
