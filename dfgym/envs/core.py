@@ -95,7 +95,7 @@ class DangerFieldEnv(gym.Env):
         # for lambda = (2, 2, 1), and the wrist sensor saturates at WRENCH_RANGE.
         model = self.robot_model
         qd_cap = self.arm.velocity_cap
-        speed_cap = float(np.linalg.norm(qd_cap)) * REACH[robot]
+        speed_cap = float(np.abs(qd_cap).sum()) * REACH[robot]  # |v| <= reach * sum |qd_i|
         segments = model.n_segments
         obs = {
             # joint limits are soft constraints in PyBullet: allow a small overshoot
