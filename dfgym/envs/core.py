@@ -183,15 +183,18 @@ class DangerFieldEnv(gym.Env):
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
         error, reached = self._task_status(kin)
-        terminated, success = self._task_transition(reached)  # may move the goal
+        goal = self.goal
+        terminated, success = self._task_transition(reached)  # may set a new goal
         reward = self.progress_weight * (self._previous_error - error) + self.success_bonus * float(success)
-        self._previous_error = self._task_status(kin)[0]
+        self._previous_error = error if self.goal is goal else self._task_status(kin)[0]
         self._needs_reset = terminated
         obs, info = self._observation(q, qd, kin, error, success, clipped)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
 
+    goal: np.ndarray
+    """The current goal (subclasses set it; a new goal is a new array)."""
     progress_weight = 10.0
     """Reward per metre of task-error decrease (the dense progress term)."""
     success_bonus = 10.0
