@@ -31,7 +31,7 @@ import dfgym  # noqa: E402,F401  (registers the ids)
 from dfgym.envs.planar import SUCCESS_TOLERANCE  # noqa: E402
 from dfgym.metrics import max_storage_increase  # noqa: E402
 from dfgym.policies import PassivityController  # noqa: E402
-from dfgym.scenarios import LINK_LENGTH, NOMINAL_PLANAR  # noqa: E402
+from dfgym.scenarios import LINK_LENGTH  # noqa: E402
 
 
 def passivity_rollout(seed: int = 0, env_id: str = "dfgym/PlanarReach-v0") -> dict:

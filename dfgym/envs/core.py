@@ -143,7 +143,8 @@ class DangerFieldEnv(gym.Env):
         """Send the physical command; called once per control step, before the substeps."""
         self.arm.apply_torque(command)
 
-    def _wrench(self) -> np.ndarray:
+    def _wrench(self, contacts) -> np.ndarray:
+        """Wrist sensor reading (6,) from this step's contact points on the robot."""
         raise NotImplementedError
 
     # ----------------------------------------------------------------- Gymnasium API
@@ -207,10 +208,11 @@ class DangerFieldEnv(gym.Env):
             "q": q, "qd": qd, "goal": self._goal_observation(),
             "points": points.copy(), "points_vel": points_vel.copy(), "sdf": field.sdf, "ddf": field.ddf,
         }
+        contacts = p.getContactPoints(bodyA=self.arm.body, physicsClientId=self._cid)
         if "wrench" in self.observation_space.spaces:
-            obs["wrench"] = np.clip(self._wrench(), -WRENCH_RANGE, WRENCH_RANGE)
+            obs["wrench"] = np.clip(self._wrench(contacts), -WRENCH_RANGE, WRENCH_RANGE)
         total = float(field.sdf.sum() + field.ddf.sum())
-        contact_force, touching = self._contacts()
+        contact_force, touching = self._contacts(contacts)
         info = {
             "cost": self.control_dt * total,
             "cost_collision": float(touching),
@@ -228,8 +230,8 @@ class DangerFieldEnv(gym.Env):
         """Task-specific entries of the info dict."""
         return {}
 
-    def _contacts(self) -> tuple[float, bool]:
-        contacts = p.getContactPoints(bodyA=self.arm.body, physicsClientId=self._cid)
+    def _contacts(self, contacts) -> tuple[float, bool]:
+        """Summed normal force on the robot and whether it touches a collision body."""
         force = sum(c[9] for c in contacts if c[2] != self.arm.body)
         touching = any(c[2] in self._collision_bodies for c in contacts)
         return float(force), touching

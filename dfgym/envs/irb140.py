@@ -206,12 +206,12 @@ class IRB140Env(DangerFieldEnv, EzPickle):
             return {}
         return {"cycles": self.cycles, "goals_reached": self.goals_reached}
 
-    def _wrench(self) -> np.ndarray:
+    def _wrench(self, contacts) -> np.ndarray:
         """Contact force and torque (about the flange) on the wrist-sensor side, world axes."""
         flange = np.array(p.getLinkState(self.arm.body, self.arm.joints[-1],
                                          physicsClientId=self._cid)[4])
         wrench = np.zeros(6)
-        for c in p.getContactPoints(bodyA=self.arm.body, physicsClientId=self._cid):
+        for c in contacts:
             if c[3] in self._sensor_links:
                 force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
                 wrench[:3] += force
