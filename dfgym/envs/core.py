@@ -131,8 +131,8 @@ class DangerFieldEnv(gym.Env):
     def _goal_observation(self) -> np.ndarray:
         raise NotImplementedError
 
-    def _task_status(self, kin) -> tuple[float, bool]:
-        """Task error (m) at kinematics ``kin`` and whether the current goal is reached."""
+    def _task_status(self, kin, qd: np.ndarray) -> tuple[float, bool]:
+        """Task error (m) at kinematics ``kin`` and speeds ``qd``, and whether the goal is reached."""
         raise NotImplementedError
 
     def _task_transition(self, reached: bool) -> tuple[bool, bool]:
@@ -158,7 +158,7 @@ class DangerFieldEnv(gym.Env):
         self.arm.reset(q0, np.zeros_like(q0))
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
-        self._previous_error, reached = self._task_status(kin)
+        self._previous_error, reached = self._task_status(kin, qd)
         self._needs_reset = False
         return self._observation(q, qd, kin, self._previous_error, reached, clipped=0)
 
@@ -183,11 +183,11 @@ class DangerFieldEnv(gym.Env):
             p.stepSimulation(physicsClientId=self._cid)
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
-        error, reached = self._task_status(kin)
+        error, reached = self._task_status(kin, qd)
         goal = self.goal
         terminated, success = self._task_transition(reached)  # may set a new goal
         reward = self.progress_weight * (self._previous_error - error) + self.success_bonus * float(success)
-        self._previous_error = error if self.goal is goal else self._task_status(kin)[0]
+        self._previous_error = error if self.goal is goal else self._task_status(kin, qd)[0]
         self._needs_reset = terminated
         obs, info = self._observation(q, qd, kin, error, success, clipped)
         if self.render_mode == "human":

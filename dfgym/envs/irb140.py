@@ -175,7 +175,7 @@ class IRB140Env(DangerFieldEnv, EzPickle):
     def _goal_observation(self) -> np.ndarray:
         return self.goal.copy()
 
-    def _task_status(self, kin) -> tuple[float, bool]:
+    def _task_status(self, kin, qd) -> tuple[float, bool]:
         position_error = float(np.linalg.norm(kin.ee_position - self.goal[:3]))
         angle = quaternion_error(rotation_quaternion(kin.ee_rotation), self.goal[3:])
         return position_error, position_error < POSITION_TOLERANCE and angle < ORIENTATION_TOLERANCE

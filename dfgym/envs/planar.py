@@ -13,7 +13,9 @@ two sinusoids along random horizontal directions, starting at the nominal place,
 ``MOVING_AMPLITUDE`` m from it and at most ``MOVING_SPEED`` m/s fast), the setting of section 3.4.
 
 Action: joint torques normalised by the joint effort limits (50 N m). Control period 4 ms
-(two 2 ms physics steps). Success: end-effector error below ``SUCCESS_TOLERANCE``.
+(two 2 ms physics steps). Success: end-effector error below ``SUCCESS_TOLERANCE`` at an
+end-effector speed below ``SUCCESS_SPEED`` (the arm stops at the goal, not swings through it;
+the passivity controller arrives at about 2 mm/s).
 """
 
 from __future__ import annotations
@@ -27,7 +29,9 @@ from dfgym.envs.core import DangerFieldEnv
 from dfgym.scenarios import DEFAULT_EPS, NOMINAL_PLANAR, PlanarScenario
 
 SUCCESS_TOLERANCE = 0.02
-"""End-effector position error (m) below which the planar task counts as reached."""
+"""End-effector position error (m) below which the planar task counts as reached..."""
+SUCCESS_SPEED = 0.05
+"""...if the end effector is slower than this (m/s)."""
 MOVING_AMPLITUDE = 0.1
 MOVING_SPEED = 0.2
 OBSTACLE_HEIGHT = 0.2
@@ -100,8 +104,10 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
     def _goal_observation(self) -> np.ndarray:
         return self.goal.copy()
 
-    def _task_status(self, kin) -> tuple[float, bool]:
+    def _task_status(self, kin, qd) -> tuple[float, bool]:
         error = float(np.linalg.norm(kin.ee_position[:2] - self.goal))
-        return error, error < SUCCESS_TOLERANCE
+        if error >= SUCCESS_TOLERANCE:
+            return error, False
+        return error, float(np.linalg.norm(kin.ee_jacobian[:2] @ qd)) < SUCCESS_SPEED
 
     _camera = dict(target=(0.0, 0.0, 0.0), distance=4.6, yaw=0.0, pitch=-89.0)
