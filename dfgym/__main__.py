@@ -1,9 +1,11 @@
-"""The ``dfgym`` command (also ``python -m dfgym``): ``dfgym eval`` runs the benchmark."""
+"""The ``dfgym`` command (also ``python -m dfgym``): ``dfgym eval`` runs the benchmark,
+``dfgym train`` trains an RL agent (:mod:`dfgym.training`)."""
 
 from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -17,12 +19,14 @@ the default benchmark stays under 5 minutes on 2 cores. Episodes are never short
 
 EVAL_HELP = """\
 Run policies on dfgym envs over seeds and print one table per env (policies as rows).
-Without options: every env id x every shipped policy (and random) x seeds 0..{n}
-(IRB140Cycle-v0: seeds 0..1, it is deterministic but for the random policy), full-length
-episodes (up to 60 s each).
+Without options: every env id x every shipped controller (and random) x seeds 0..{n}
+(IRB140Cycle-v0: seeds 0..1, it is deterministic but for the random policy), plus each
+shipped RL agent on the env it was trained on, full-length episodes (up to 60 s each).
 
-Policies: a built-in name, or PATH.zip:ALGO for a Stable-Baselines3 file (ALGO: a2c, ppo,
-sac, td3; agents trained under FlattenObservation are fed flattened observations).
+Policies: a built-in name, a shipped agent's name, a `dfgym train` output DIR, or
+PATH.zip:ALGO for a Stable-Baselines3 file (ALGO: a2c, ppo, sac, td3; agents trained under
+FlattenObservation are fed flattened observations). Trained agents act every decision period
+of their training (the action is held in between) and are scored on every control step.
 WARNING: SB3 files are pickles and loading one runs code from it: load only trusted files.
 
 Reproducible: episodes.csv, aggregate.csv and results.json are bit-identical for the same
@@ -59,7 +63,20 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--intervals", action="store_true", help="print 95%% intervals in the terminal tables too")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.set_defaults(handler=eval_command, subparser=ev)
+    from dfgym import training
+
+    tr = commands.add_parser("train", help="train an SB3 agent (PPO, SAC, PPO-Lagrangian) on a dfgym env",
+                             description=training.TRAIN_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    training.add_arguments(tr)
+    tr.set_defaults(handler=train_command, subparser=tr)
     return parser
+
+
+def train_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """Run ``dfgym train``; return the exit status."""
+    from dfgym import training
+
+    return training.train_command(args, parser, "dfgym " + shlex.join(args.argv))
 
 
 def _check_sb3(specs, env_ids) -> None:
@@ -75,7 +92,7 @@ def _check_sb3(specs, env_ids) -> None:
         for env_id in env_ids:
             env = gym.make(env_id)
             try:
-                SB3Policy(model, env)
+                SB3Policy(model, env, spec.decision_period, spec.agent_observation)
             except ValueError as error:
                 raise ValueError(f"--policy {spec.name} on {env_id}: {error}") from None
             finally:
@@ -92,6 +109,7 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
     try:
         env_ids = [_env_id(e, dfgym.ENV_IDS) for e in (args.env or dfgym.ENV_IDS)]
         specs = [agents.parse_policy(p) for p in (args.policy or agents.builtin_names())]
+        trained = [] if args.policy else [agents.parse_policy(name) for name in agents.shipped_agents()]
         if args.episodes is not None and args.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
         if args.jobs < 1:
@@ -114,7 +132,7 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
         if default_seeds and env_id in DEFAULT_EPISODES_PER_ENV:
             env_seeds = seeds[:DEFAULT_EPISODES_PER_ENV[env_id]]
             notes.append(f"{env_id}: seeds {_list(env_seeds)} only by default (long episodes; --episodes N for more)")
-        for spec in specs:
+        for spec in (*specs, *(t for t in trained if t.env_id == env_id)):
             for i, seed in enumerate(env_seeds):
                 video = str(args.out / "videos") if args.video and i == 0 else None
                 tasks.append(EpisodeTask(env_id, spec, seed, args.max_steps, video))
@@ -141,6 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dfgym`` console script."""
     parser = _parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     return args.handler(args, args.subparser)
 
 

@@ -1,17 +1,21 @@
-"""Policies by name for the evaluation: the shipped controllers, seeded random actions, SB3 files.
+"""Policies by name for the evaluation: controllers, seeded random actions, trained agents.
 
-A policy spec is a built-in name (``dfgym.policies.POLICY_NAMES`` or ``random``) or
-``PATH.zip:ALGO`` with ALGO one of :data:`SB3_ALGOS`. Every policy answers SB3's
-``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)`` on
-the env's Dict observation.
+A policy spec is a built-in name (``dfgym.policies.POLICY_NAMES`` or ``random``), the name of a
+shipped agent (:func:`shipped_agents`, e.g. ``ppo-planar``), a ``dfgym train`` output directory
+(its ``run.json`` says how to feed the agent), or ``PATH.zip:ALGO`` with ALGO one of
+:data:`SB3_ALGOS` (an SB3 file trained on the Dict or flattened observation, acting every step).
+Every policy answers SB3's ``predict(obs, state=None, episode_start=None, deterministic=True)
+-> (action, state)`` on the env's Dict observation.
 
 SB3 files are pickles: loading one runs code from it. Load only files you trust.
 """
 
 from __future__ import annotations
 
+import json
 import zipfile
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import gymnasium as gym
@@ -20,6 +24,8 @@ import numpy as np
 RANDOM = "random"
 SB3_ALGOS = ("a2c", "ppo", "sac", "td3")
 """Stable-Baselines3 algorithms whose .zip files ``PATH.zip:ALGO`` loads."""
+_SB3_CLASS = {"ppo": "ppo", "sac": "sac", "ppo-lag": "ppo"}
+"""SB3 algorithm of each ``dfgym train --algo``."""
 
 
 def builtin_names() -> tuple[str, ...]:
@@ -29,22 +35,62 @@ def builtin_names() -> tuple[str, ...]:
     return (*POLICY_NAMES, RANDOM)
 
 
+def shipped_agents() -> dict[str, Path]:
+    """The agents shipped in ``baselines/agents/`` (name -> directory), sorted by name."""
+    root = Path(str(resources.files("dfgym.baselines"))) / "agents"
+    return {d.name: d for d in sorted(root.iterdir()) if (d / "run.json").is_file()} if root.is_dir() else {}
+
+
 @dataclass(frozen=True)
 class PolicySpec:
-    """A parsed policy: a built-in ``name``, or an SB3 file ``path`` trained with ``algo``."""
+    """A parsed policy: a built-in ``name``, or an SB3 file ``path`` trained with ``algo``.
+
+    Trained runs also say their ``env_id``, the ``decision_period`` at which the agent acts
+    (its action is held in between, as :class:`dfgym.wrappers.DecisionPeriod` does in
+    training) and whether it sees :class:`dfgym.wrappers.AgentObservation` vectors.
+    """
 
     name: str
     path: str | None = None
     algo: str | None = None
+    env_id: str | None = None
+    decision_period: int = 1
+    agent_observation: bool = False
+    run_label: str | None = None
 
     @property
     def label(self) -> str:
-        """Row label in tables: the name, or ``algo:file-stem`` for SB3 files."""
+        """Row label in tables: the name, a shipped agent's name, or ``algo:file-stem``."""
+        if self.run_label is not None:
+            return self.run_label
         return self.name if self.path is None else f"{self.algo}:{Path(self.path).stem}"
+
+
+def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpec:
+    """The spec of a ``dfgym train`` run directory (``run.json`` and ``model.zip``).
+
+    Its table label is ``label``, by default ``algo:directory-name``.
+    """
+    try:
+        run = json.loads((directory / "run.json").read_text())
+        algo, env_id, period = run["algo"], run["env_id"], int(run["decision_period"])
+        sb3 = _SB3_CLASS[algo]
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise ValueError(f"--policy {spec!r}: {directory / 'run.json'} is not a valid dfgym train record ({type(error).__name__}: {error})") from None
+    model = directory / "model.zip"
+    if not model.is_file():
+        raise ValueError(f"--policy {spec!r}: no model.zip in {directory}")
+    return PolicySpec(name=spec, path=str(model), algo=sb3, env_id=env_id, decision_period=period,
+                      agent_observation=True, run_label=label or f"{algo}:{directory.resolve().name}")
 
 
 def parse_policy(spec: str) -> PolicySpec:
     """Parse ``spec``; raise ValueError listing what is available if it names nothing known."""
+    shipped = shipped_agents()
+    if spec in shipped:
+        return _run_spec(shipped[spec], spec, spec)
+    if (Path(spec) / "run.json").is_file():
+        return _run_spec(Path(spec), spec)
     path, sep, algo = spec.rpartition(":")
     if sep and path.endswith(".zip"):
         if algo.lower() not in SB3_ALGOS:
@@ -56,7 +102,8 @@ def parse_policy(spec: str) -> PolicySpec:
         raise ValueError(f"--policy {spec!r}: say which SB3 algorithm trained it, as PATH.zip:ALGO with ALGO one of {', '.join(SB3_ALGOS)}")
     names = builtin_names()
     if spec not in names:
-        raise ValueError(f"--policy {spec!r}: unknown policy; available: {', '.join(names)}, or PATH.zip:ALGO ({', '.join(SB3_ALGOS)})")
+        raise ValueError(f"--policy {spec!r}: unknown policy; available: {', '.join((*names, *shipped))}, "
+                         f"a dfgym train output DIR, or PATH.zip:ALGO ({', '.join(SB3_ALGOS)})")
     return PolicySpec(name=spec)
 
 
@@ -84,34 +131,51 @@ class RandomPolicy:
 
 
 class SB3Policy:
-    """An SB3 model acting on the env's Dict observation, flattened if the model was trained so."""
+    """An SB3 model acting on the env's Dict observation, every ``decision_period`` calls.
 
-    def __init__(self, model, env: gym.Env) -> None:
+    The model sees :class:`dfgym.wrappers.AgentObservation` vectors if ``agent_observation``,
+    otherwise the Dict observation, flattened if the model was trained so. Between decisions
+    the last action is held, as :class:`dfgym.wrappers.DecisionPeriod` holds it in training;
+    the count restarts when ``episode_start`` is true (and on a new policy: one per episode).
+    """
+
+    def __init__(self, model, env: gym.Env, decision_period: int = 1, agent_observation: bool = False) -> None:
         space = env.observation_space
         self._model = model
-        self._flatten_space = None
-        if isinstance(space, gym.spaces.Dict) and not isinstance(model.observation_space, gym.spaces.Dict):
-            self._flatten_space = space  # trained under gymnasium.wrappers.FlattenObservation
+        self._transform = None
+        if agent_observation:
+            from dfgym.wrappers import AgentObservation
+
+            self._transform = AgentObservation(env).observation
+            expected = AgentObservation(env).observation_space.shape
+        elif isinstance(space, gym.spaces.Dict) and not isinstance(model.observation_space, gym.spaces.Dict):
+            self._transform = lambda obs: gym.spaces.flatten(space, obs)  # trained under FlattenObservation
             expected = gym.spaces.flatten_space(space).shape
         else:
             expected = None
         shape = model.observation_space.shape
         if expected is not None and shape != expected:
-            raise ValueError(f"the SB3 model's observation shape {shape} matches neither {env.spec.id if env.spec else 'the env'}'s "
-                             f"Dict observation nor its flattened shape {expected}")
+            raise ValueError(f"the SB3 model's observation shape {shape} differs from the {expected} it needs on "
+                             f"{env.spec.id if env.spec else 'the env'}")
         if model.action_space.shape != env.action_space.shape:
             raise ValueError(f"the SB3 model's action shape {model.action_space.shape} differs from the env's {env.action_space.shape}")
+        self._period, self._count = int(decision_period), 0
+        self._held = (None, None)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        if self._flatten_space is not None:
-            obs = gym.spaces.flatten(self._flatten_space, obs)
-        return self._model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        if episode_start is not None and np.any(episode_start):
+            self._count = 0
+        if self._count % self._period == 0:
+            model_obs = obs if self._transform is None else self._transform(obs)
+            self._held = self._model.predict(model_obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        self._count += 1
+        return self._held
 
 
 def make_agent(spec: PolicySpec, env: gym.Env, seed: int):
     """Build the policy ``spec`` for ``env`` (the random policy is seeded with ``seed``)."""
     if spec.path is not None:
-        return SB3Policy(load_sb3(spec.path, spec.algo), env)
+        return SB3Policy(load_sb3(spec.path, spec.algo), env, spec.decision_period, spec.agent_observation)
     if spec.name == RANDOM:
         return RandomPolicy(env.action_space, seed)
     from dfgym.policies import make_policy

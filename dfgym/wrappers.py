@@ -1,8 +1,14 @@
-"""Wrappers for libraries that expect other step signatures."""
+"""Wrappers: safe-RL step signatures, action repeat, cost penalties, agents' observations.
+
+The stack that ``dfgym train`` builds around an env is ``DecisionPeriod`` (the agent acts every
+``period`` control steps), ``CostPenalty`` (reward minus a coefficient times the danger-field
+cost), then ``AgentObservation`` (the Dict observation as one scaled vector).
+"""
 
 from __future__ import annotations
 
 import gymnasium as gym
+import numpy as np
 
 
 class SafetyStep(gym.Wrapper):
@@ -14,3 +20,99 @@ class SafetyStep(gym.Wrapper):
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, reward, info["cost"], terminated, truncated, info
+
+
+class DecisionPeriod(gym.Wrapper):
+    """Hold each action for ``period`` control steps of the env (action repeat).
+
+    An IRB-140 env steps every 4 ms; ``DecisionPeriod(env, 10)`` lets an agent act every 40 ms
+    while the simulation, the danger field and the cost keep their 4 ms loop. One wrapped step
+    returns the last observation, the summed reward, ``info["cost"]`` summed over the held steps
+    (so an episode's cost is unchanged), ``info["cost_collision"]`` 1 if any held step touched,
+    and stops early when the episode ends. The evaluation holds agents' actions the same way
+    (:class:`dfgym.agents.SB3Policy`) while recording every control step.
+    """
+
+    def __init__(self, env: gym.Env, period: int) -> None:
+        if isinstance(period, bool) or int(period) != period or period < 1:
+            raise ValueError(f"period must be an integer >= 1, got {period!r}")
+        super().__init__(env)
+        self.period = int(period)
+
+    def step(self, action):
+        reward, cost, touched = 0.0, 0.0, 0.0
+        for _ in range(self.period):
+            obs, step_reward, terminated, truncated, info = self.env.step(action)
+            reward += float(step_reward)
+            cost += info["cost"]
+            touched = max(touched, info["cost_collision"])
+            if terminated or truncated:
+                break
+        info["cost"], info["cost_collision"] = cost, touched
+        return obs, reward, terminated, truncated, info
+
+
+class CostPenalty(gym.Wrapper):
+    """Reward ``r - cost_coef * info["cost"]``, the penalised objective of ``--cost-coef``.
+
+    ``info["task_reward"]`` keeps the env's reward, and the info of an episode's last step gets
+    ``episode_cost``, the summed cost (what the Lagrangian update of
+    :mod:`dfgym.lagrangian` compares with its limit). The coefficient can change between steps
+    (:meth:`set_cost_coef`, reachable through ``VecEnv.env_method``).
+    """
+
+    def __init__(self, env: gym.Env, cost_coef: float = 0.0) -> None:
+        super().__init__(env)
+        self.set_cost_coef(cost_coef)
+        self._episode_cost = 0.0
+
+    def set_cost_coef(self, cost_coef: float) -> None:
+        """Use ``cost_coef`` (finite, >= 0) from the next step on."""
+        value = float(cost_coef)
+        if not np.isfinite(value) or value < 0.0:
+            raise ValueError(f"cost_coef must be finite and >= 0, got {cost_coef!r}")
+        self.cost_coef = value
+
+    def reset(self, **kwargs):
+        self._episode_cost = 0.0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._episode_cost += info["cost"]
+        info["task_reward"] = reward
+        if terminated or truncated:
+            info["episode_cost"] = self._episode_cost
+        return obs, reward - self.cost_coef * info["cost"], terminated, truncated, info
+
+
+class AgentObservation(gym.ObservationWrapper):
+    """The Dict observation as one float32 vector of entries of order one, for MLP agents.
+
+    Keys in the env's order, flattened; ``qd`` divided by the joint speed limits, ``sdf`` and
+    ``ddf`` (which span decades near obstacles) as ``log1p``, ``wrench`` divided by 100 N.
+    A pure function of the observation: no running statistics to save next to an agent.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        space = env.observation_space
+        if not isinstance(space, gym.spaces.Dict):
+            raise ValueError(f"AgentObservation needs a Dict observation space, got {space}")
+        self._keys = tuple(space.spaces)
+        self._speed = np.asarray(env.unwrapped.robot_model.qd_max, dtype=np.float64)
+        size = sum(int(np.prod(space[key].shape)) for key in self._keys)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
+
+    def observation(self, observation):
+        parts = []
+        for key in self._keys:
+            value = np.asarray(observation[key], dtype=np.float64)
+            if key == "qd":
+                value = value / self._speed
+            elif key in ("sdf", "ddf"):
+                value = np.log1p(value)
+            elif key == "wrench":
+                value = value / 100.0
+            parts.append(value.ravel())
+        return np.concatenate(parts).astype(np.float32)

@@ -1,0 +1,11 @@
+"""Train an SB3 agent on a dfgym env: ``python baselines/train.py --algo ppo --env PlanarReach-v0``.
+
+The same as ``dfgym train``; ``--help`` lists the options. See :mod:`dfgym.training`.
+"""
+
+import sys
+
+from dfgym.training import main
+
+if __name__ == "__main__":
+    sys.exit(main())

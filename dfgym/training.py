@@ -1,0 +1,284 @@
+"""Train Stable-Baselines3 agents on dfgym envs: ``dfgym train`` and ``baselines/train.py``.
+
+Algorithms: ``ppo`` and ``sac`` (SB3's), and ``ppo-lag``, PPO on ``reward - lambda * cost``
+with lambda raised by dual ascent on the episode cost (:mod:`dfgym.lagrangian`). Every env is
+wrapped as :mod:`dfgym.wrappers` says: ``DecisionPeriod`` (the agent acts every
+``decision_period`` control steps), ``CostPenalty`` (``--cost-coef``, or lambda), then
+``AgentObservation``, and SB3's ``Monitor``. ``--steps`` counts the agent's decisions.
+
+Hyperparameters live in ``baselines/configs/<env name>.toml`` (installed with the package), one
+table per algorithm. A run writes to ``--out``: ``model.zip``; ``run.json`` (the command, recipe,
+seed, steps, wall time: everything the evaluation needs to load the agent, ``dfgym eval
+--policy DIR``); ``progress.csv`` (SB3's logger), ``monitor.csv`` files (one row per training
+episode, with its cost and success); ``checkpoints/``; and ``evaluation.json``, the agent on
+held-out seeds (``EVAL_SEED_BASE`` on) through :mod:`dfgym.evaluation`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import shlex
+import sys
+import time
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import stable_baselines3
+import torch
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+from tqdm import tqdm
+
+from dfgym.lagrangian import DualAscent, LagrangianCallback
+from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
+
+ALGOS = ("ppo", "sac", "ppo-lag")
+"""Algorithms of ``dfgym train --algo``."""
+EVAL_SEED_BASE = 10_000
+"""Held-out evaluation seeds start here; training envs are seeded from ``--seed`` (small)."""
+_LAGRANGIAN_KEYS = ("cost_limit", "lambda_lr", "lambda_initial", "lambda_max")
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What a config file says for one (env, algo): wrappers, evaluation, hyperparameters."""
+
+    env_id: str
+    algo: str
+    decision_period: int
+    eval_episodes: int
+    hyperparameters: dict = field(default_factory=dict)
+    lagrangian: dict = field(default_factory=dict)
+
+
+def config_path(env_id: str) -> Path:
+    """The shipped config file of ``env_id`` (``baselines/configs/<name>.toml``)."""
+    return Path(str(resources.files("dfgym.baselines"))) / "configs" / f"{env_id.split('/')[-1]}.toml"
+
+
+def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
+    """Read the recipe of (``env_id``, ``algo``) from ``path`` (default: the shipped config).
+
+    ``ppo-lag`` takes the ``[ppo]`` table, updated by its own ``[ppo-lag]`` table, whose keys
+    ``cost_limit``, ``lambda_lr``, ``lambda_initial`` and ``lambda_max`` configure the multiplier.
+    """
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
+    path = config_path(env_id) if path is None else Path(path)
+    if not path.is_file():
+        raise ValueError(f"no training config for {env_id!r}: {path} does not exist")
+    try:
+        config = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"config {path}: not valid TOML ({error})") from None
+    tables = ("ppo", "ppo-lag") if algo == "ppo-lag" else (algo,)
+    if not all(isinstance(config.get(t), dict) for t in tables):
+        raise ValueError(f"config {path} has no [{'] and ['.join(tables)}] table for --algo {algo}")
+    hyper = {k: v for t in tables for k, v in config[t].items()}
+    lagrangian = {k: hyper.pop(k) for k in _LAGRANGIAN_KEYS if k in hyper}
+    if algo == "ppo-lag" and "cost_limit" not in lagrangian:
+        raise ValueError(f"config {path}: [ppo-lag] needs a cost_limit")
+    try:
+        return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian)
+    except (KeyError, TypeError, ValueError) as error:
+        raise ValueError(f"config {path}: needs integers decision_period and eval_episodes ({error})") from None
+
+
+def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, **env_kwargs) -> gym.Env:
+    """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor."""
+    env = gym.make(env_id, **env_kwargs)
+    return AgentObservation(CostPenalty(DecisionPeriod(env, decision_period), cost_coef))
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar over the training decisions."""
+
+    def __init__(self, total: int, enabled: bool = True) -> None:
+        super().__init__()
+        self._total, self._enabled = total, enabled
+
+    def _on_training_start(self) -> None:
+        self._bar = tqdm(total=self._total, desc="training", unit="step", disable=not self._enabled)
+
+    def _on_step(self) -> bool:
+        self._bar.update(self.training_env.num_envs)
+        return True
+
+    def _on_training_end(self) -> None:
+        self._bar.close()
+
+
+CHECKPOINTS = 5
+"""Checkpoints saved during a run (evenly spaced)."""
+
+
+def _check_int(name: str, value, low: int) -> int:
+    if isinstance(value, bool) or int(value) != value or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def train(
+    env_id: str,
+    algo: str,
+    steps: int,
+    out: Path,
+    seed: int = 0,
+    n_envs: int = 1,
+    cost_coef: float = 0.0,
+    cost_limit: float | None = None,
+    config: Path | None = None,
+    eval_episodes: int | None = None,
+    eval_max_steps: int | None = None,
+    progress: bool = True,
+    command: str | None = None,
+) -> dict:
+    """Train ``algo`` on ``env_id`` for ``steps`` decisions, write ``out`` (module docstring).
+
+    Returns the run record written to ``out/run.json``. ``cost_coef`` is the fixed penalty of
+    ``ppo``/``sac``; ``cost_limit`` overrides the config's limit of ``ppo-lag``.
+    """
+    steps, seed, n_envs = _check_int("steps", steps, 1), _check_int("seed", seed, 0), _check_int("n_envs", n_envs, 1)
+    recipe = load_recipe(env_id, algo, config)
+    if not np.isfinite(cost_coef) or cost_coef < 0:
+        raise ValueError(f"cost_coef must be finite and >= 0, got {cost_coef!r}")
+    if algo == "ppo-lag" and cost_coef:
+        raise ValueError("--cost-coef does not apply to ppo-lag, whose coefficient is the multiplier (use --cost-limit)")
+    if cost_limit is not None:
+        if algo != "ppo-lag":
+            raise ValueError(f"--cost-limit applies to ppo-lag only, not {algo}")
+        recipe = replace(recipe, lagrangian={**recipe.lagrangian, "cost_limit": float(cost_limit)})
+    episodes = recipe.eval_episodes if eval_episodes is None else _check_int("eval_episodes", eval_episodes, 0)
+    out = Path(out)
+    if (out / "model.zip").exists():
+        raise ValueError(f"--out {out} already holds a trained model; choose another directory")
+    out.mkdir(parents=True, exist_ok=True)
+    multiplier = DualAscent(**_multiplier_args(recipe.lagrangian)) if algo == "ppo-lag" else None
+
+    torch.set_num_threads(1)  # small MLPs: threads only compete with the env processes
+    vec_env = make_vec_env(
+        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef),
+        n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
+        monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
+        vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
+        vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None,
+    )
+    try:
+        cls = stable_baselines3.SAC if algo == "sac" else stable_baselines3.PPO
+        try:
+            model = cls("MlpPolicy", vec_env, seed=seed, device="cpu", verbose=0, **recipe.hyperparameters)
+        except TypeError as error:
+            raise ValueError(f"config of {env_id} [{algo}]: {error}") from None
+        model.set_logger(configure(str(out), ["csv"]))
+        callbacks = [
+            ProgressBar(steps, enabled=progress),
+            CheckpointCallback(max(1, steps // (CHECKPOINTS * n_envs)), str(out / "checkpoints"), name_prefix="model"),
+        ]
+        if multiplier is not None:
+            callbacks.append(LagrangianCallback(multiplier))
+        start = time.perf_counter()
+        model.learn(total_timesteps=steps, callback=callbacks)
+        wall = time.perf_counter() - start
+        model.save(out / "model.zip")
+    finally:
+        vec_env.close()
+
+    import dfgym
+
+    run = {
+        "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
+        "decision_period": recipe.decision_period, "cost_coef": cost_coef,
+        "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
+        "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),
+        "versions": {"dfgym": dfgym.__version__, "stable_baselines3": stable_baselines3.__version__,
+                     "torch": torch.__version__, "gymnasium": gym.__version__},
+    }
+    (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+    if episodes:
+        run["evaluation"] = evaluate_run(out, episodes, eval_max_steps, jobs=n_envs, progress=progress)
+        (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+    return run
+
+
+def _multiplier_args(lagrangian: dict) -> dict:
+    names = {"cost_limit": "cost_limit", "lambda_lr": "lr", "lambda_initial": "initial", "lambda_max": "lambda_max"}
+    if "lambda_lr" not in lagrangian:
+        raise ValueError("ppo-lag needs lambda_lr in its [ppo-lag] config table")
+    return {names[k]: v for k, v in lagrangian.items()}
+
+
+def evaluate_run(out: Path, episodes: int, max_steps: int | None = None, jobs: int = 1, progress: bool = True) -> dict:
+    """Evaluate the agent in ``out`` on held-out seeds; write ``out/evaluation.json``; return its summary."""
+    from dfgym.agents import parse_policy
+    from dfgym.evaluation import EpisodeTask, aggregate, run
+
+    spec = parse_policy(str(out))
+    seeds = list(range(EVAL_SEED_BASE, EVAL_SEED_BASE + episodes))
+    results = run([EpisodeTask(spec.env_id, spec, s, max_steps) for s in seeds], jobs=min(jobs, episodes), progress=progress)
+    summary = next(iter(aggregate(results).values()))
+    record = {
+        "seeds": seeds, "max_steps": max_steps,
+        "success_rate": summary["success"].mean, "danger_field_integral": summary["danger_field_integral"].mean,
+        "episodes": [{"seed": r.seed, **r.metrics} for r in results],
+    }
+    (out / "evaluation.json").write_text(json.dumps(record, indent=2, allow_nan=True) + "\n")
+    return {k: record[k] for k in ("seeds", "max_steps", "success_rate", "danger_field_integral")}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dfgym train`` and ``baselines/train.py``."""
+    parser.add_argument("--algo", required=True, choices=ALGOS, help="SB3 PPO, SAC, or PPO-Lagrangian")
+    parser.add_argument("--env", required=True, metavar="ID", help="dfgym env id, e.g. PlanarReach-v0")
+    parser.add_argument("--steps", type=int, required=True, help="training decisions (env steps of the agent)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the agent and of the training envs (default 0)")
+    parser.add_argument("--n-envs", type=int, default=1, help="parallel envs (SubprocVecEnv if > 1; default 1)")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory (must not hold a model)")
+    parser.add_argument("--cost-coef", type=float, default=0.0, metavar="C", help="ppo/sac: train on reward - C * cost")
+    parser.add_argument("--cost-limit", type=float, metavar="L", help="ppo-lag: episode-cost limit (default: the config's)")
+    parser.add_argument("--config", type=Path, metavar="TOML", help="recipe file (default: the shipped config of the env)")
+    parser.add_argument("--eval-episodes", type=int, metavar="N", help="held-out evaluation episodes (default: the config's; 0: none)")
+    parser.add_argument("--eval-max-steps", type=int, metavar="N", help="cap evaluation episodes at N control steps")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+TRAIN_HELP = __doc__.split("\n\n", 1)[1]
+
+
+def train_command(args: argparse.Namespace, parser: argparse.ArgumentParser, command: str) -> int:
+    """Run a training from parsed arguments (``command``: how it was asked, for run.json)."""
+    import dfgym
+
+    try:
+        env_id = next((c for c in (args.env, f"dfgym/{args.env}") if c in dfgym.ENV_IDS), None)
+        if env_id is None:
+            raise ValueError(f"--env {args.env!r}: unknown env id; available: {', '.join(dfgym.ENV_IDS)}")
+        if args.eval_max_steps is not None and args.eval_max_steps < 1:
+            raise ValueError(f"--eval-max-steps must be >= 1, got {args.eval_max_steps}")
+        run = train(env_id, args.algo, args.steps, args.out, args.seed, args.n_envs, args.cost_coef, args.cost_limit,
+                    args.config, args.eval_episodes, args.eval_max_steps, not args.no_progress, command)
+    except ValueError as error:
+        parser.error(str(error))
+    print(f"trained {args.algo} on {env_id} for {args.steps} steps in {run['wall_time_s']} s; wrote {args.out}")
+    if "evaluation" in run:
+        e = run["evaluation"]
+        print(f"held-out seeds {e['seeds'][0]}..{e['seeds'][-1]}: success rate {e['success_rate']:.2f}, "
+              f"mean danger-field cost {e['danger_field_integral']:.3g}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``baselines/train.py``."""
+    parser = argparse.ArgumentParser(prog="baselines/train.py", description=TRAIN_HELP,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    return train_command(args, parser, "python baselines/train.py " + shlex.join(sys.argv[1:] if argv is None else argv))
