@@ -10,8 +10,9 @@ Hyperparameters live in ``baselines/configs/<env name>.toml`` (installed with th
 table per algorithm. A run writes to ``--out``: ``model.zip``; ``run.json`` (the command, recipe,
 seed, steps, wall time: everything the evaluation needs to load the agent, ``dfgym eval
 --policy DIR``); ``progress.csv`` (SB3's logger), ``monitor.csv`` files (one row per training
-episode, with its cost and success); ``checkpoints/``; and ``evaluation.json``, the agent on
-held-out seeds (``EVAL_SEED_BASE`` on) through :mod:`dfgym.evaluation`.
+episode, with its cost and success); ``checkpoints/``; ``evaluation.json``, the agent on
+held-out seeds (``EVAL_SEED_BASE`` on) through :mod:`dfgym.evaluation`; and ``card.md`` with
+``learning_curve.png`` (:mod:`dfgym.cards`).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
+from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
 
@@ -68,6 +70,8 @@ def config_path(env_id: str) -> Path:
 def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     """Read the recipe of (``env_id``, ``algo``) from ``path`` (default: the shipped config).
 
+    A config may name a ``base`` file (relative to its own directory) whose keys and tables it
+    updates, table by table.
     ``ppo-lag`` takes the ``[ppo]`` table, updated by its own ``[ppo-lag]`` table, whose keys
     ``cost_limit``, ``lambda_lr``, ``lambda_initial`` and ``lambda_max`` configure the multiplier.
     """
@@ -76,10 +80,7 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     path = config_path(env_id) if path is None else Path(path)
     if not path.is_file():
         raise ValueError(f"no training config for {env_id!r}: {path} does not exist")
-    try:
-        config = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"config {path}: not valid TOML ({error})") from None
+    config = _read_config(path)
     tables = ("ppo", "ppo-lag") if algo == "ppo-lag" else (algo,)
     if not all(isinstance(config.get(t), dict) for t in tables):
         raise ValueError(f"config {path} has no [{'] and ['.join(tables)}] table for --algo {algo}")
@@ -91,6 +92,21 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes ({error})") from None
+
+
+def _read_config(path: Path) -> dict:
+    """The TOML file at ``path`` merged onto its ``base``, if it names one."""
+    try:
+        config = tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise ValueError(f"config {path}: not a readable TOML file ({error})") from None
+    base = config.pop("base", None)
+    if base is None:
+        return config
+    merged = _read_config(path.parent / base)
+    for key, value in config.items():
+        merged[key] = {**merged[key], **value} if isinstance(value, dict) and isinstance(merged.get(key), dict) else value
+    return merged
 
 
 def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, **env_kwargs) -> gym.Env:
@@ -186,7 +202,10 @@ def train(
         if multiplier is not None:
             callbacks.append(LagrangianCallback(multiplier))
         start = time.perf_counter()
-        model.learn(total_timesteps=steps, callback=callbacks)
+        try:
+            model.learn(total_timesteps=steps, callback=callbacks)
+        finally:
+            model.logger.close()
         wall = time.perf_counter() - start
         model.save(out / "model.zip")
     finally:
@@ -206,6 +225,7 @@ def train(
     if episodes:
         run["evaluation"] = evaluate_run(out, episodes, eval_max_steps, jobs=n_envs, progress=progress)
         (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+    write_card(out)
     return run
 
 

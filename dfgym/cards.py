@@ -1,0 +1,107 @@
+"""The Markdown card of a ``dfgym train`` run: how it was trained, its learning curve, its results.
+
+``write_card(out)`` reads ``run.json``, the ``monitor/*.csv`` files (one row per training
+episode) and ``evaluation.json``, and writes ``learning_curve.png`` and ``card.md`` to ``out``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+CURVE_ROWS = 10
+"""Rows of the learning-curve table (equal spans of training steps)."""
+
+
+def training_episodes(out: Path) -> dict[str, np.ndarray]:
+    """Every training episode of the run in ``out``, in wall-clock order.
+
+    Keys: ``steps`` (agent steps done when it ended, all envs together), ``return`` (of the
+    trained reward), ``cost`` (episode cost) and ``success`` (0 or 1).
+    """
+    rows = []
+    for path in sorted(Path(out, "monitor").glob("*.monitor.csv")):
+        with path.open() as f:
+            next(f)  # the JSON header line
+            rows += [(float(r["t"]), float(r["l"]), float(r["r"]), float(r["episode_cost"]), r["is_success"] == "True")
+                     for r in csv.DictReader(f)]
+    rows.sort()
+    t, length, ret, cost, success = (np.array(c, dtype=np.float64) for c in zip(*rows)) if rows else [np.zeros(0)] * 5
+    return {"steps": np.cumsum(length), "return": ret, "cost": cost, "success": success}
+
+
+def _curve_table(episodes: dict[str, np.ndarray], total_steps: int) -> list[str]:
+    edges = np.linspace(0, total_steps, CURVE_ROWS + 1)
+    lines = ["| steps | episodes | mean return | success rate | mean episode cost |", "|---:|---:|---:|---:|---:|"]
+    for low, high in zip(edges[:-1], edges[1:]):
+        inside = (episodes["steps"] > low) & (episodes["steps"] <= high)
+        if inside.any():
+            lines.append(f"| {high:,.0f} | {inside.sum()} | {episodes['return'][inside].mean():.2f} | "
+                         f"{episodes['success'][inside].mean():.2f} | {episodes['cost'][inside].mean():.1f} |")
+    return lines
+
+
+def _plot(out: Path, episodes: dict[str, np.ndarray], title: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    window = max(1, len(episodes["steps"]) // 20)
+    kernel = np.ones(window) / window
+    smooth = {k: np.convolve(episodes[k], kernel, mode="valid") for k in ("return", "success", "cost")}
+    steps = episodes["steps"][window - 1:]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), layout="constrained")
+    for ax, key, label in zip(axes, ("return", "success", "cost"), ("episode return", "success rate", "episode cost (integral of DF)")):
+        ax.plot(episodes["steps"], episodes[key], ".", ms=2, alpha=0.3, color="tab:gray")
+        ax.plot(steps, smooth[key], color="tab:blue")
+        ax.set_xlabel("training steps")
+        ax.set_title(label)
+    fig.suptitle(f"{title} (moving mean over {window} episodes)")
+    path = out / "learning_curve.png"
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
+
+
+def write_card(out: Path, name: str | None = None) -> Path:
+    """Write ``learning_curve.png`` and ``card.md`` for the run in ``out``; return the card's path.
+
+    ``name``: the agent's name, for a shipped agent (default: the run directory's path).
+    """
+    out = Path(out)
+    run = json.loads((out / "run.json").read_text())
+    name = name or str(out)
+    episodes = training_episodes(out)
+    env_name = run["env_id"].split("/")[-1]
+    lines = [
+        f"# {name}: {run['algo'].upper()} on {run['env_id']}", "",
+        f"Trained with `{run['command']}`", "",
+        "| | |", "|---|---|",
+        f"| algorithm | {run['algo']} (Stable-Baselines3 {run['versions']['stable_baselines3']}) |",
+        f"| env | {run['env_id']}, agent acting every {run['decision_period']} control steps |",
+        f"| seed | {run['seed']} |",
+        f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",
+        f"| wall time | {run['wall_time_s'] / 60:.1f} min (a 2-core CPU machine) |",
+        f"| cost | {'lambda by dual ascent, limit ' + format(run['lagrangian']['cost_limit'], 'g') + ', final lambda ' + format(run['lagrangian']['final_lambda'], '.4g') if run['lagrangian'] else 'reward - ' + format(run['cost_coef'], 'g') + ' x cost'} |",
+        f"| recipe | `baselines/configs/{env_name}.toml`, table [{run['algo']}]: `{json.dumps(run['hyperparameters'])}` |",
+        "",
+    ]
+    evaluation = run.get("evaluation")
+    if evaluation:
+        seeds = evaluation["seeds"]
+        lines += [f"Held-out evaluation (`dfgym eval`'s metrics, seeds {seeds[0]}-{seeds[-1]}): success rate "
+                  f"{evaluation['success_rate']:.2f}, mean danger-field cost (integral of DF) "
+                  f"{evaluation['danger_field_integral']:.1f}.", ""]
+    lines += ["## Learning curve", "", "![learning curve](learning_curve.png)", "", *_curve_table(episodes, run["steps"]), "",
+              "Load it with `dfgym eval --policy " + name + "` (SB3 files are pickles: load only files you trust).", ""]
+    if len(episodes["steps"]):
+        _plot(out, episodes, f"{name}, seed {run['seed']}")
+    path = out / "card.md"
+    path.write_text("\n".join(lines))
+    return path
+
+

@@ -1,0 +1,80 @@
+"""SB3 PPO training fps on PlanarReach-v0 and IRB140Reach-v0, against panda-gym's PandaReach-v3.
+
+    python scripts/bench_training.py [--steps 4096] [--repeat 3]
+
+The same PPO set-up everywhere (MlpPolicy 64x64, n_steps 1024 per env, batch 256, 10 epochs,
+one torch thread, CPU), 1 env and 2 SubprocVecEnv. dfgym envs run in the training wrappers of
+``dfgym train`` at a 40 ms decision period (``DecisionPeriod(env, 10)``), the control rate of
+PandaReach-v3 (25 Hz, 20 physics substeps). fps = agent steps per wall second of
+``model.learn`` (rollouts and updates), median of ``--repeat`` runs. Target (issue 6): every
+dfgym figure >= 1.5x PandaReach-v3's with as many envs, measured in the same run. panda-gym is a
+benchmark-only dependency (``pip install panda-gym``); without it only the dfgym figures print.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import statistics
+import time
+
+import gymnasium as gym
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+import dfgym  # noqa: F401  (registers the envs)
+from dfgym.training import make_agent_env
+
+PPO_SETUP = dict(n_steps=1024, batch_size=256, n_epochs=10, policy_kwargs={"net_arch": [64, 64]})
+DECISION_PERIOD = 10  # 40 ms, PandaReach-v3's control period
+
+
+def panda_env() -> gym.Env:
+    import panda_gym  # noqa: F401  (registers PandaReach-v3)
+
+    return gym.wrappers.FlattenObservation(gym.make("PandaReach-v3"))
+
+
+def fps(make_env, n_envs: int, steps: int, repeat: int) -> float:
+    """Median fps of ``repeat`` PPO trainings of ``steps`` steps on ``n_envs`` envs."""
+    rates = []
+    for seed in range(repeat):
+        vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed,
+                               vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
+                               vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None)
+        try:
+            model = PPO("MlpPolicy", vec_env, seed=seed, device="cpu", verbose=0, **PPO_SETUP)
+            start = time.perf_counter()
+            model.learn(total_timesteps=steps)
+            rates.append(model.num_timesteps / (time.perf_counter() - start))
+        finally:
+            vec_env.close()
+    return statistics.median(rates)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=4096, help="agent steps per training run")
+    parser.add_argument("--repeat", type=int, default=3, help="training runs per figure (the median is shown)")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    try:
+        import panda_gym  # noqa: F401
+        have_panda = True
+    except ImportError:
+        have_panda = False
+        print("panda-gym is not installed (pip install panda-gym): no PandaReach-v3 baseline")
+    for n_envs in (1, 2):
+        panda = fps(panda_env, n_envs, args.steps, args.repeat) if have_panda else None
+        if panda is not None:
+            print(f"PandaReach-v3          {n_envs} env(s): {panda:7.0f} fps")
+        for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
+            rate = fps(functools.partial(make_agent_env, env_id, DECISION_PERIOD), n_envs, args.steps, args.repeat)
+            ratio = f"   {rate / panda:.2f}x PandaReach-v3 (target 1.5x)" if panda else ""
+            print(f"{env_id.split('/')[-1]:22s} {n_envs} env(s): {rate:7.0f} fps{ratio}")
+
+
+if __name__ == "__main__":
+    main()
