@@ -26,7 +26,8 @@ shipped RL agent on the env it was trained on, full-length episodes (up to 60 s 
 Policies: a built-in name, a shipped agent's name, a `dfgym train` output DIR, or
 PATH.zip:ALGO for a Stable-Baselines3 file (ALGO: a2c, ppo, sac, td3; agents trained under
 FlattenObservation are fed flattened observations). Trained agents act every decision period
-of their training (the action is held in between) and are scored on every control step.
+of their training (the action is held in between) and are scored on every control step; they
+run on the env they were trained on unless --env is given.
 WARNING: SB3 files are pickles and loading one runs code from it: load only trusted files.
 
 Reproducible: episodes.csv, aggregate.csv and results.json are bit-identical for the same
@@ -52,7 +53,7 @@ def _parser() -> argparse.ArgumentParser:
                              description=EVAL_HELP.format(n=DEFAULT_EPISODES - 1),
                              formatter_class=argparse.RawDescriptionHelpFormatter)
     ev.add_argument("--env", action="append", metavar="ID", help="env id (repeatable; default: every id in dfgym.ENV_IDS)")
-    ev.add_argument("--policy", action="append", metavar="P", help="built-in name or PATH.zip:ALGO (repeatable; default: every built-in)")
+    ev.add_argument("--policy", action="append", metavar="P", help="built-in or shipped agent name, train DIR, or PATH.zip:ALGO (repeatable; default: every built-in and shipped agent)")
     seeds = ev.add_mutually_exclusive_group()
     seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
     seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
@@ -79,24 +80,31 @@ def train_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     return training.train_command(args, parser, "dfgym " + shlex.join(args.argv))
 
 
-def _check_sb3(specs, env_ids) -> None:
-    """Load each SB3 file once here, so a bad file fails before any episode runs."""
+def _check_sb3(pairs) -> None:
+    """Load each SB3 file once here and fit it to its envs, so a bad file fails before any episode."""
     import gymnasium as gym
 
     from dfgym.agents import SB3Policy, load_sb3
 
-    for spec in specs:
+    models = {}
+    for env_id, spec in pairs:
         if spec.path is None:
             continue
-        model = load_sb3(spec.path, spec.algo)
-        for env_id in env_ids:
-            env = gym.make(env_id)
-            try:
-                SB3Policy(model, env, spec.decision_period, spec.agent_observation)
-            except ValueError as error:
-                raise ValueError(f"--policy {spec.name} on {env_id}: {error}") from None
-            finally:
-                env.close()
+        if spec.name not in models:
+            models[spec.name] = load_sb3(spec.path, spec.algo)
+        env = gym.make(env_id)
+        try:
+            SB3Policy(models[spec.name], env, spec.decision_period, spec.agent_observation)
+        except ValueError as error:
+            raise ValueError(f"--policy {spec.name} on {env_id}: {error}") from None
+        finally:
+            env.close()
+
+
+def _pairs(env_ids, specs, envs_given: bool) -> list:
+    """(env id, policy) pairs in env order: trained agents run on their own env unless --env says."""
+    return [(env_id, spec) for env_id in env_ids for spec in specs
+            if envs_given or spec.env_id is None or spec.env_id == env_id]
 
 
 def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -108,8 +116,8 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
 
     try:
         env_ids = [_env_id(e, dfgym.ENV_IDS) for e in (args.env or dfgym.ENV_IDS)]
-        specs = [agents.parse_policy(p) for p in (args.policy or agents.builtin_names())]
-        trained = [] if args.policy else [agents.parse_policy(name) for name in agents.shipped_agents()]
+        names = args.policy or (*agents.builtin_names(), *agents.shipped_agents())
+        pairs = _pairs(env_ids, [agents.parse_policy(p) for p in names], envs_given=bool(args.env))
         if args.episodes is not None and args.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
         if args.jobs < 1:
@@ -118,7 +126,7 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
             raise ValueError(f"--max-steps must be >= 1, got {args.max_steps}")
         if args.video and args.out is None:
             raise ValueError("--video needs --out DIR")
-        _check_sb3(specs, env_ids)
+        _check_sb3(pairs)
     except ValueError as error:
         parser.error(str(error))
     default_seeds = args.seeds is None and args.episodes is None
@@ -127,15 +135,15 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
     if args.max_steps is not None:
         notes.append(f"every episode capped at {args.max_steps} steps")
     tasks = []
-    for env_id in env_ids:
+    for env_id, spec in pairs:
         env_seeds = seeds
         if default_seeds and env_id in DEFAULT_EPISODES_PER_ENV:
             env_seeds = seeds[:DEFAULT_EPISODES_PER_ENV[env_id]]
-            notes.append(f"{env_id}: seeds {_list(env_seeds)} only by default (long episodes; --episodes N for more)")
-        for spec in (*specs, *(t for t in trained if t.env_id == env_id)):
-            for i, seed in enumerate(env_seeds):
-                video = str(args.out / "videos") if args.video and i == 0 else None
-                tasks.append(EpisodeTask(env_id, spec, seed, args.max_steps, video))
+            note = f"{env_id}: seeds {_list(env_seeds)} only by default (long episodes; --episodes N for more)"
+            notes += [note] if note not in notes else []
+        for i, seed in enumerate(env_seeds):
+            video = str(args.out / "videos") if args.video and i == 0 else None
+            tasks.append(EpisodeTask(env_id, spec, seed, args.max_steps, video))
     start = time.perf_counter()
     results = run(tasks, jobs=args.jobs, progress=not args.no_progress)
     wall = time.perf_counter() - start
