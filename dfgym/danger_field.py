@@ -11,24 +11,37 @@ and the cumulative field of a link is their integral over its wire-model segment
 returns, at every point, SDF, DDF, the gradient dSDF/dq and the velocity gradient dDDF/dqd
 (eq 5), with dDDF/dqd = 0 where v_s = 0 (note 3).
 
-Quadrature
-----------
-Gauss-Legendre after sinh changes of variable, ``s = c + w sinh(t)``, that cancel the
-integrands' near-singular spots. The segment is cut at the projection ``s0`` of the point on
-the segment's line (the peak of 1 / (eps + |d|^2) and the kink of |d|; map width
-``w = sqrt(h^2 + eps^(2 / lambda1)) / l``, ``h`` the point's distance from the line, ``l`` the
-segment length: for lambda1 = lambda3 + 1 = 2 this turns 1 / (eps + |d|^2) ds into
-dt / (l rho cosh t), analytic in a strip of half-width pi/2 whatever rho) and at the slowest
-point ``sv`` of the segment (the kink of |v_s|, of width min |v_s| / |v_b - v_a|), where that
-kink is sharp; between the two cuts the range is shared in proportion to the two widths. Each
-of the four pieces gets ``NODES`` nodes, and all integrands use the same nodes, so Theorem 3.1
-(eq 7), ``ddf_dqd @ qd == lambda2 * ddf``, holds to rounding error whatever the quadrature error.
+Method
+------
+Static field for lambda1 = 2, in closed form: with ``d0 = r_j - a``, ``d1 = r_j - b``,
+``q0 = eps + |d0|^2``, ``q1 = eps + |d1|^2``, ``e = eps + d0 . d1`` and
+``k^2 = q0 q1 - e^2 = |d0 x d1|^2 + eps |b - a|^2``,
 
-Measured error (``tests/test_danger_field.py``; scipy's adaptive quadrature, the arctan closed
-form of the static field for lambda1 = 2, central differences): for points at least 2 cm from
-every segment, eps in [1e-3, 1], segments of 1 cm to 2 m, random 3-D chains and planar-arm
-configurations, the largest relative errors seen were 2e-11 (SDF), 2e-7 (DDF) and 1e-6
-(dSDF/dq, at the finite differences' own accuracy).
+    SDF = atan2(k, e) / k,
+    dSDF/da = c (q1 d0 - e d1) + d1 / (q0 q1),   dSDF/db = c (q0 d1 - e d0) + d0 / (q0 q1),
+
+``c = (SDF - e / (q0 q1)) / k^2``, taken from its series in ``k^2 / e^2`` where that cancels
+(short segments seen from afar, zero-length segments).
+
+Kinetic field (and the static one for lambda1 != 2): Gauss-Legendre after sinh changes of
+variable ``s = c + w sinh(t)`` that cancel the integrands' near-singular spots. One map is
+about the projection ``s0`` of the point on the segment's line (the peak of 1 / (eps + |d|^2)
+and the kink of |d|; ``w = sqrt(h^2 + eps^(2 / lambda)) / l``, ``h`` the point's distance from
+the line, ``l`` the segment length, ``lambda = max(lambda1, lambda3 + 1)``: for lambda = 2 it
+turns 1 / (eps + |d|^2) ds into dt / (l rho cosh t), analytic in a strip of half-width pi/2),
+one about the slowest point ``sv`` (the kink of |v_s|, of width min |v_s| / |v_b - v_a|) where
+that kink is 0.001 to 0.5 segments wide; a narrower one just gets a cut at sv. No map is
+wider than its distance to the other kink, the two share [0, 1] at the midpoint of the kinks,
+and each map's range is cut at its kink, or in its middle: four pieces of ``NODES`` nodes.
+All integrands use the same nodes and DDF is ``ddf_dqd @ qd / lambda2`` from the same moments,
+so Theorem 3.1 (eq 7) holds to rounding error whatever the quadrature error.
+
+Measured error (``tests/test_danger_field.py`` and 800 random 3-D chains and planar-arm
+configurations, against scipy's adaptive quadrature and 60-node runs): for points at least 2 cm
+from every segment, eps in [1e-3, 1] and segments of 1 cm to 2.5 m, with the paper's exponents
+the largest errors seen were 2e-14 (SDF, relative), 1e-13 (dSDF/dq, relative to its largest
+entry), 4e-7 (DDF) and 7e-7 (dDDF/dqd, likewise); with the exponents (3, 2, 1), (2, 3, 2) and
+(2.5, 2.5, 1.5) at most 4e-6 (SDF, DDF) and 3e-5 (the gradients).
 """
 
 from __future__ import annotations
@@ -42,9 +55,16 @@ NODES = 10
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(NODES)
 _TINY = 1e-300  # floor of squared lengths and speeds before division
-_MIN_WIDTH = 0.02  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
+_MIN_WIDTH = 0.001  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
 _KINK_WIDTH = 0.5  # and wider ones than this are smooth
 _CHUNK = 256  # configurations per pass of the batched core
+# Coefficients of |d|^2, d . v_s, |v_s|^2 in 1, s, s^2 from d0 . (d0, -u, va, w) and from the
+# link's Gram matrix of (u, va, w), row-major.
+_COEF_POINT = np.zeros((4, 9))
+_COEF_POINT[[0, 1, 2, 3], [0, 1, 3, 4]] = 1.0, 2.0, 1.0, 1.0
+_COEF_LINK = np.zeros((9, 9))
+_COEF_LINK[[0, 1, 2, 4, 5, 8], [2, 4, 5, 6, 7, 8]] = 1.0, -1.0, -1.0, 1.0, 2.0, 1.0
+_SERIES = (2.0 / 3.0, -4.0 / 5.0, 6.0 / 7.0)  # (arctan x - x / (1 + x^2)) / x^3 in powers of x^2
 
 
 @dataclass(frozen=True)
@@ -119,24 +139,24 @@ def danger_field(
         arrays = [x[None] for x in arrays]
     elif arrays[5].ndim == 2:
         arrays[5] = arrays[5][None]
-    with np.errstate(invalid="ignore", over="ignore"):  # bad input is reported below instead
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):  # bad input is reported below instead
         if len(arrays[0]) <= _CHUNK:
-            sdf, ddf, grad_sdf, ddf_dqd = _field(params, *arrays)
+            sdf, ddf, grads = _field(params, *arrays)
         else:  # chunks keep the node arrays in cache
             chunks = [
                 _field(params, *(x if x.shape[0] == 1 else x[i : i + _CHUNK] for x in arrays))
                 for i in range(0, len(arrays[0]), _CHUNK)
             ]
-            sdf, ddf, grad_sdf, ddf_dqd = (np.concatenate(parts) for parts in zip(*chunks))
+            sdf, ddf, grads = (np.concatenate(parts) for parts in zip(*chunks))
     # Non-finite input always reaches the output, so one check here covers all of it.
-    if not np.isfinite(sdf.sum() + ddf.sum() + grad_sdf.sum() + ddf_dqd.sum()):
+    if not np.isfinite(sdf.sum() + ddf.sum() + grads.sum()):
         for name, x in zip(_ARGS, arrays):
             if not np.isfinite(x).all():
                 raise ValueError(f"{name} must be finite (it contains NaN or inf)")
         raise ValueError("danger field overflowed: inputs are finite but too large")
     if not batched:
-        sdf, ddf, grad_sdf, ddf_dqd = sdf[0], ddf[0], grad_sdf[0], ddf_dqd[0]
-    return DangerFieldResult(sdf, ddf, grad_sdf, ddf_dqd)
+        sdf, ddf, grads = sdf[0], ddf[0], grads[0]
+    return DangerFieldResult(sdf, ddf, grads[..., 0, :], grads[..., 1, :])
 
 
 _ARGS = ("a", "b", "ja", "jb", "qd", "points")
@@ -170,9 +190,13 @@ def _check_shapes(a, b, ja, jb, qd, points) -> bool:
 
 
 def _field(p: DangerFieldParams, a, b, ja, jb, qd, points):
-    """Batched core: a, b (B, L, 3); ja, jb (B, L, 3, n); qd (B, n); points (B or 1, m, 3)."""
+    """Batched core: a, b (B, L, 3); ja, jb (B, L, 3, n); qd (B, n); points (B or 1, m, 3).
+
+    Returns SDF and DDF (B, m) and the gradients dSDF/dq and dDDF/dqd stacked, (B, m, 2, n).
+    """
     n_batch, n_links, _, n_joints = ja.shape
     n_points = points.shape[1]
+    pairs = (n_batch, n_links, n_points)
     jab = np.concatenate([ja, jb], axis=2).reshape(n_batch, n_links * 6, n_joints)
     vab = (jab @ qd[:, :, None]).reshape(n_batch, n_links, 2, 3)
     basis = np.empty((n_batch, n_links, 3, 3))                   # rows u, va, w:
@@ -182,101 +206,113 @@ def _field(p: DangerFieldParams, a, b, ja, jb, qd, points):
     np.subtract(vab[:, :, 1], va, out=w)
     gram = basis @ basis.swapaxes(-1, -2)
     l2 = np.maximum(gram[..., 0, 0, None], _TINY)                # (B, L, 1)
-    uva, uw = gram[..., 0, 1, None], gram[..., 0, 2, None]
     va2, vaw, w2 = gram[..., 1, 1, None], gram[..., 1, 2, None], gram[..., 2, 2, None]
-    d0 = points[:, None, :, :] - a[:, :, None, :]                # r_j - a (B, L, m, 3)
-    proj = d0 @ basis.swapaxes(-1, -2)                           # d0.u, d0.va, d0.w (B, L, m, 3)
-    d0u, d0va, d0w = proj[..., 0], proj[..., 1], proj[..., 2]
+    vectors = np.empty((*pairs, 4, 3))                           # d0 = r_j - a, -u, va, w
+    np.subtract(points[:, None], a[:, :, None], out=vectors[..., 0, :])
+    np.negative(u[:, :, None], out=vectors[..., 1, :])
+    vectors[..., 2:, :] = basis[:, :, None, 1:]
+    proj = vectors[..., :1, :] @ vectors.swapaxes(-1, -2)        # d0 . (d0, -u, va, w)
+    d02, d0u = proj[..., 0, 0], -proj[..., 0, 1]
 
-    # Each sub-interval gets a sinh map about its kink: the point's projection s0 (peak of
-    # 1 / (eps + |d|^2), kink of |d|) or the segment's slowest point sv (kink of |v_s|).
+    # Sinh maps (module docstring) about the kinks at the point's projection s0 and at the
+    # slowest point sv; the one whose kink (clipped to [0, 1]) comes first covers [0, split].
     s0 = d0u / l2
-    h2 = np.maximum((d0 * d0).sum(axis=-1) - s0 * d0u, 0.0)      # squared distance from the line
-    width_d = np.sqrt((h2 + p.eps ** (2.0 / p.lambda1)) / l2)
+    h2 = np.maximum(d02 - s0 * d0u, 0.0)                         # squared distance from the line
+    width_d = np.sqrt((h2 + p.eps ** (2.0 / max(p.lambda1, p.lambda3 + 1.0))) / l2)
     w2_safe = np.maximum(w2, _TINY)
     sv = -vaw / w2_safe
     width_v = np.sqrt(np.maximum(va2 * w2 - vaw * vaw, 0.0)) / w2_safe   # min |v_s| / |w|
-    s0c = np.minimum(np.maximum(s0, 0.0), 1.0)
-    # The kink of |v_s| at sv: narrower than _MIN_WIDTH it is a corner, and the break point at sv
-    # suffices; wider than _KINK_WIDTH |v_s| is smooth and sv is no break point; in between it
-    # gets a sinh map of its own. Elsewhere the map about s0 serves.
+    # Narrower than _MIN_WIDTH the kink of |v_s| is a corner and a cut at sv suffices; wider
+    # than _KINK_WIDTH |v_s| is smooth and needs no cut; in between it gets a map of its own.
+    # Otherwise the second map is the one about s0 again.
     own_map = (width_v >= _MIN_WIDTH) & (width_v < _KINK_WIDTH)
-    svc = np.where(width_v < _KINK_WIDTH, np.minimum(np.maximum(sv, 0.0), 1.0), s0c)
-    sv, width_v = np.where(own_map, sv, s0), np.where(own_map, width_v, width_d)
-    d_first = s0c <= svc
-    # Sub-intervals [0, x1], [x1, split], [split, x2], [x2, 1] with {x1, x2} = {s0c, svc}; the
-    # split between the two maps is shared in proportion to their widths.
-    split = s0c + (svc - s0c) * (width_d / (width_d + width_v))
-    ends = np.empty((2, n_batch, n_links, n_points, 4))
-    lo, hi = ends
-    lo[..., 0] = 0.0
-    np.minimum(s0c, svc, out=lo[..., 1])
-    np.maximum(s0c, svc, out=hi[..., 2])
-    lo[..., 2] = split
-    hi[..., 0], hi[..., 1], lo[..., 3], hi[..., 3] = lo[..., 1], split, hi[..., 2], 1.0
-    maps = np.empty((2, n_batch, n_links, n_points, 4))          # centre and width of each map
-    centre, width = maps
-    centre[..., :2] = np.where(d_first, s0, sv)[..., None]
-    centre[..., 2:] = np.where(d_first, sv, s0)[..., None]
-    width[..., :2] = np.where(d_first, width_d, width_v)[..., None]
-    width[..., 2:] = np.where(d_first, width_v, width_d)[..., None]
-    t_lo, t_hi = np.arcsinh((ends - centre) / width)
-    half = (0.5 * (t_hi - t_lo))[..., None]
-    t = (0.5 * (t_hi + t_lo))[..., None] + half * _GL_X           # (B, L, m, 4, K)
-    shape = (n_batch, n_links, n_points, 4 * NODES)
-    s = (centre[..., None] + width[..., None] * np.sinh(t)).reshape(shape)   # nodes (B, L, m, N)
-    weights = np.empty((*shape, 3))                              # weight * (1, s, s^2)
-    np.multiply((half * width[..., None]) * _GL_W, np.cosh(t), out=weights[..., 0].reshape(t.shape))
-    np.multiply(weights[..., 0], s, out=weights[..., 1])
-    np.multiply(weights[..., 1], s, out=weights[..., 2])
+    feat = np.empty((*pairs, 3, 2))                              # (kink, centre, width) x (s0, sv)
+    s0c = np.minimum(np.maximum(s0, 0.0), 1.0)
+    feat[..., 0, 0] = s0c
+    feat[..., 0, 1] = np.where(width_v < _KINK_WIDTH, np.minimum(np.maximum(sv, 0.0), 1.0), s0c)
+    feat[..., 1, 0], feat[..., 1, 1] = s0, np.where(own_map, sv, s0)
+    feat[..., 2, 0], feat[..., 2, 1] = width_d, np.where(own_map, width_v, width_d)
+    # No map wider than its distance to the other kink, which so stays resolved too.
+    np.minimum(feat[..., 2, :], np.hypot((s0 - feat[..., 1, 1])[..., None], feat[..., 2, ::-1]), out=feat[..., 2, :])
+    feat = np.where((s0c <= feat[..., 0, 1])[..., None, None], feat, feat[..., ::-1])
+    ends = np.empty((*pairs, 2, 3))                              # per map: start, cut, stop
+    split = 0.5 * (feat[..., 0, 0] + feat[..., 0, 1])
+    # Each map's range is cut at its kink, or in its middle if the kink is not inside.
+    ends[..., 0, 0], ends[..., 0, 2], ends[..., 1, 0], ends[..., 1, 2] = 0.0, split, split, 1.0
+    start, kinks, stop = ends[..., 0], feat[..., 0, :], ends[..., 2]
+    ends[..., 1] = np.where((kinks > start) & (kinks < stop), kinks, 0.5 * (start + stop))
+    centre, width = feat[..., 1, :, None], feat[..., 2, :, None]   # (B, L, m, 2, 1)
+    t_ends = np.arcsinh((ends - centre) / width)
+    half = 0.5 * (t_ends[..., 1:] - t_ends[..., :-1])            # (B, L, m, 2, 2)
+    t = (t_ends[..., :-1] + half)[..., None] + half[..., None] * _GL_X   # (B, L, m, 2, 2, K)
+    powers = np.empty((*pairs, 3, 4 * NODES))                    # 1, s, s^2 at the nodes
+    powers[..., 0, :] = 1.0
+    s = powers[..., 1, :].reshape(t.shape)
+    np.multiply(width[..., None], np.sinh(t), out=s)
+    np.add(s, centre[..., None], out=s)
+    np.multiply(powers[..., 1, :], powers[..., 1, :], out=powers[..., 2, :])
 
-    # The integrands at the nodes, from polynomials in s.
-    e = s - s0[..., None]
-    dist2 = h2[..., None] + l2[..., None] * (e * e)              # |d(s)|^2
-    dist = np.sqrt(dist2)
-    dv = d0va[..., None] + s * ((d0w - uva)[..., None] - s * uw[..., None])   # d(s) . v_s(s)
-    speed2 = np.maximum(va2[..., None] + s * (2.0 * vaw[..., None] + s * w2[..., None]), 0.0)
-    speed = np.sqrt(speed2)
-    g = np.empty((n_batch, n_links, n_points, 5, 4 * NODES))     # sdf_e, ddf_e, f, alpha, beta
-    inv1 = g[..., 0, :]
-    np.divide(1.0, p.eps + dist2 ** (0.5 * p.lambda1), out=inv1)              # eq 1
-    if p.lambda3 + 1.0 == p.lambda1:
-        inv3 = inv1
-    else:
-        inv3 = 1.0 / (p.eps + dist2 ** (0.5 * (p.lambda3 + 1.0)))            # eq 2 denominator
+    # |d|^2, d . v_s and |v_s|^2 at the nodes, from their coefficients in 1, s, s^2: linear in
+    # the projections d0 . (d0, -u, va, w) and the link's Gram matrix.
+    coef = (proj.reshape(-1, 4) @ _COEF_POINT).reshape(*pairs, 3, 3)
+    coef += (gram.reshape(-1, 9) @ _COEF_LINK).reshape(n_batch, n_links, 1, 3, 3)
+    values = coef @ powers
+    np.maximum(values[..., ::2, :], 0.0, out=values[..., ::2, :])
+    dist2, dv, speed2 = values[..., 0, :], values[..., 1, :], values[..., 2, :]
+    dist, speed = np.sqrt(dist2), np.sqrt(speed2)
+    closed = p.lambda1 == 2.0
+    g = np.empty((*pairs, 2 if closed else 4, 4 * NODES))       # beta, alpha (, f, sdf_e)
+    inv3 = 1.0 / (p.eps + (dist2 if p.lambda3 == 1.0 else dist2 ** (0.5 * (p.lambda3 + 1.0))))
     # eq 2 is |v|^lambda2 (|d| + d.v_hat) inv3; its velocity gradient (eq 5) is alpha v + beta d,
     # alpha = |v|^(lambda2-2) (lambda2 |d| + (lambda2-1) d.v_hat) inv3, beta = |v|^(lambda2-1) inv3:
     # both bounded, so the gradient is 0 where v = 0 (note 3; there d.v = 0 as well).
     scaled = inv3 if p.lambda2 == 2.0 else inv3 * speed ** (p.lambda2 - 2.0)
-    beta = np.multiply(scaled, speed, out=g[..., 4, :])
-    np.multiply(beta, speed * dist + dv, out=g[..., 1, :])
-    dv_hat = dv / np.maximum(speed, _TINY)
-    np.multiply(scaled, p.lambda2 * dist + (p.lambda2 - 1.0) * dv_hat, out=g[..., 3, :])
-    # dSDF_e/dr_s = f d with f = lambda1 |d|^(lambda1-2) / (eps + |d|^lambda1)^2, d = r_j - r_s.
-    f = np.multiply(p.lambda1 * inv1, inv1, out=g[..., 2, :])
-    if p.lambda1 != 2.0:
-        f *= dist2 ** (0.5 * p.lambda1 - 1.0)
-
-    mom = g @ weights                                            # int s^k g ds, k = 0, 1, 2 (B, L, m, 5, 3)
-    sdf = mom[..., 0, 0].sum(axis=1)                             # eq 3, summed over links (B, m)
-    ddf = mom[..., 1, 0].sum(axis=1)
+    np.multiply(scaled, speed, out=g[..., 0, :])
+    np.multiply(scaled, p.lambda2 * dist + (p.lambda2 - 1.0) * (dv / np.maximum(speed, _TINY)), out=g[..., 1, :])
+    if not closed:  # eq 1 and f = lambda1 |d|^(lambda1-2) / (eps + |d|^lambda1)^2, dSDF_e/dr_s = f d
+        sdf_e = np.divide(1.0, p.eps + dist2 ** (0.5 * p.lambda1), out=g[..., 3, :])
+        np.multiply(p.lambda1 * sdf_e, sdf_e * dist2 ** (0.5 * p.lambda1 - 1.0), out=g[..., 2, :])
+    g *= ((half * width)[..., None] * _GL_W * np.cosh(t)).reshape(*pairs, 1, 4 * NODES)
+    mom = g @ powers.swapaxes(-1, -2)                            # int s^k g ds, k = 0, 1, 2
 
     # Gradients: int g(s) x(s) . ((1 - s) J_a + s J_b) ds with x(s) = d0 - s u (for f and beta)
     # or va + s w (for alpha): per segment end, moments times the vectors [d0, -u, va, w].
-    at_a = mom[..., 2:, :2] - mom[..., 2:, 1:]                   # int (1 - s) s^k g, k = 0, 1
-    at_b = mom[..., 2:, 1:]                                      # int s s^k g
-    coef = np.zeros((n_batch, n_links, n_points, 2, 2, 4))       # (sdf | ddf, end a | b, vector)
-    coef[..., 0, 0, :2], coef[..., 0, 1, :2] = at_a[..., 0, :], at_b[..., 0, :]
-    coef[..., 1, 0, :2], coef[..., 1, 1, :2] = at_a[..., 2, :], at_b[..., 2, :]
-    coef[..., 1, 0, 2:], coef[..., 1, 1, 2:] = at_a[..., 1, :], at_b[..., 1, :]
-    vectors = np.empty((n_batch, n_links, n_points, 4, 3))
-    vectors[..., 0, :] = d0
-    vectors[..., 1, :] = -u[:, :, None]
-    vectors[..., 2, :] = va[:, :, None]
-    vectors[..., 3, :] = w[:, :, None]
-    end_vectors = coef.reshape(n_batch, n_links, n_points, 4, 4) @ vectors   # (B, L, m, 4, 3)
+    at_a = mom[..., :2] - mom[..., 1:]                           # int (1 - s) s^k g, k = 0, 1
+    at_b = mom[..., 1:]                                          # int s s^k g
+    ecoef = np.empty((*pairs, 4, 4))                             # (sdf | ddf) x (end a | b), vector
+    ecoef[..., 2, :] = at_a[..., :2, :].reshape(*pairs, 4)
+    ecoef[..., 3, :] = at_b[..., :2, :].reshape(*pairs, 4)
+    ecoef[..., :2, 2:] = 0.0
+    if closed:
+        sdf = _static_closed_form(p.eps, l2, d02, d0u, ecoef[..., :2, :2])
+    else:
+        sdf = mom[..., 3, 0].sum(axis=1)
+        ecoef[..., 0, :2], ecoef[..., 1, :2] = at_a[..., 2, :], at_b[..., 2, :]
     # Contract with the stacked [J_a; J_b] and sum over links: (B, 2m, 6L) @ (B, 6L, n).
-    end_vectors = end_vectors.reshape(n_batch, n_links, n_points * 2, 6).transpose(0, 2, 1, 3)
-    grads = end_vectors.reshape(n_batch, n_points * 2, n_links * 6) @ jab
-    grads = grads.reshape(n_batch, n_points, 2, n_joints)
-    return sdf, ddf, grads[:, :, 0], grads[:, :, 1]
+    end_vectors = (ecoef @ vectors).reshape(n_batch, n_links, n_points * 2, 6).transpose(0, 2, 1, 3)
+    grads = (end_vectors.reshape(n_batch, n_points * 2, n_links * 6) @ jab).reshape(n_batch, n_points, 2, n_joints)
+    ddf = (grads[:, :, 1] * qd[:, None]).sum(axis=-1) / p.lambda2  # eq 7
+    return sdf, ddf, grads
+
+
+def _static_closed_form(eps, l2, d02, d0u, grad_coef):
+    """SDF for lambda1 = 2 (module docstring), summed over links, and in ``grad_coef``
+    (B, L, m, 2, 2) the coefficients on d0 and -u of dSDF/da and dSDF/db (rows)."""
+    q0 = eps + d02                                               # eps + |d0|^2, d0 = r_j - a
+    e = q0 - d0u                                                 # eps + d0 . d1, d1 = r_j - b
+    q1 = e + (l2 - d0u)                                          # eps + |d1|^2
+    q01 = q0 * q1
+    k2 = np.maximum(l2 * q0 - d0u * d0u, _TINY)                  # |d0 x u|^2 + eps l^2
+    k = np.sqrt(k2)
+    ratio = np.arctan2(k, e) / k
+    c = (ratio - e / q01) / k2
+    small = 1e4 * k2 < e * np.abs(e)                             # k^2 / e^2 < 1e-4, e > 0
+    if small.any():
+        x2, e_small = k2[small] / (e[small] * e[small]), e[small]
+        c[small] = (_SERIES[0] + x2 * (_SERIES[1] + x2 * _SERIES[2])) / (e_small * e_small * e_small)
+    cross = 1.0 / q01 - c * e                                    # on d1 of dSDF/da, d0 of dSDF/db
+    grad_coef[..., 0, 0] = cross + c * q1                        # d1 = d0 - u
+    grad_coef[..., 0, 1] = cross
+    grad_coef[..., 1, 0] = cross + c * q0
+    grad_coef[..., 1, 1] = c * q0
+    return ratio.sum(axis=1)

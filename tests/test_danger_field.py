@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import quad
+from scipy.integrate import quad, quad_vec
 
 from dfgym.danger_field import DangerFieldParams, danger_field
 
@@ -45,6 +45,24 @@ def closed_form_sdf(eps, a, b, points):
         k = np.sqrt(np.sum(np.cross(d0, u) ** 2, axis=1) + eps * l2)  # sqrt(l2 (eps + |d0|^2) - d0u^2)
         out += (np.arctan((l2 - d0u) / k) + np.arctan(d0u / k)) / k
     return out
+
+
+def quad_gradients(params, a, b, ja, jb, qd, r_j):
+    """dSDF/dq and dDDF/dqd at one point (eq 5, paper exponents) by adaptive vector quadrature."""
+    total = np.zeros((2, ja.shape[2]))
+    for al, bl, jal, jbl in zip(a, b, ja, jb):
+        va, vb = jal @ qd, jbl @ qd
+
+        def integrand(s):
+            d, v = r_j - al - s * (bl - al), va + s * (vb - va)
+            dist, speed, q = np.linalg.norm(d), np.linalg.norm(v), params.eps + d @ d
+            alpha = (2 * dist + (d @ v / speed if speed > 0 else 0.0)) / q
+            jac = (1 - s) * jal + s * jbl
+            return np.stack([2 * d / q**2 @ jac, (alpha * v + speed / q * d) @ jac])
+
+        kinks = [x for x in ((r_j - al) @ (bl - al) / ((bl - al) @ (bl - al)),) if 0 < x < 1]
+        total += quad_vec(integrand, 0.0, 1.0, epsabs=0.0, epsrel=1e-12, points=kinks or None)[0]
+    return total
 
 
 def segment_distance(a, b, points):
@@ -292,3 +310,38 @@ def test_planar_arm_configurations():
             if checked % 8 == 0:
                 _, ddf = quad_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points)
                 np.testing.assert_allclose(res.ddf, ddf, rtol=1e-6)
+
+
+def test_static_closed_form_short_far_and_zero_length_segments():
+    """Where the closed form's gradient coefficient cancels (short segments seen from afar, a
+    point on the axis) it switches to a series; a zero-length segment is a point source."""
+    params = DangerFieldParams(eps=1e-3, **PAPER)
+    rng = np.random.default_rng(31)
+    a, b = np.array([[0.0, 0.0, 0.0]]), np.array([[0.01, 0.0, 0.0]])
+    ja, jb = rng.normal(size=(1, 3, 3)), rng.normal(size=(1, 3, 3))
+    qd = rng.normal(size=3)
+    points = np.array([[2.0, 0.0, 0.0], [-1.5, 1e-3, 0.0], [0.3, 1.0, -2.0], [0.005, 0.5, 0.0]])
+    res = danger_field(params, a, b, ja, jb, qd, points)
+    np.testing.assert_allclose(res.sdf, quad_field(params, a, b, ja, jb, qd, points)[0], rtol=1e-12)
+    for j, r_j in enumerate(points):
+        np.testing.assert_allclose(res.grad_sdf[j], quad_gradients(params, a, b, ja, jb, qd, r_j)[0], rtol=1e-9)
+    point = danger_field(params, a, a, ja, jb, qd, points)
+    d2 = np.sum(points**2, axis=1)
+    np.testing.assert_allclose(point.sdf, 1 / (params.eps + d2), rtol=1e-14)
+    expected = (2 * points / (params.eps + d2)[:, None] ** 2) @ ((ja[0] + jb[0]) / 2)
+    np.testing.assert_allclose(point.grad_sdf, expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize("eps", [1e-3, 0.1])
+def test_kinetic_field_at_sharp_speed_minima(eps):
+    """|v_s| = sqrt((s - 1/2)^2 + width^2) has a rounded corner at s = 1/2: from wide to nearly sharp."""
+    params = DangerFieldParams(eps=eps, **PAPER)
+    a, b = np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])
+    ja, jb = np.eye(3, 6)[None], np.eye(3, 6, 3)[None]  # qd = (v_a, v_b)
+    points = np.array([[0.5, 0.3, 0.1], [1.2, -0.2, 0.0], [0.3, 0.05, 0.0], [-0.4, 0.02, 0.3]])
+    for width in (0.3, 0.05, 0.01, 0.004, 0.0015, 1e-4):
+        qd = np.array([-0.5, width, 0.0, 0.5, width, 0.0])
+        res = danger_field(params, a, b, ja, jb, qd, points)
+        np.testing.assert_allclose(res.ddf, quad_field(params, a, b, ja, jb, qd, points)[1], rtol=1e-6)
+        exact = np.array([quad_gradients(params, a, b, ja, jb, qd, r_j)[1] for r_j in points])
+        np.testing.assert_allclose(res.ddf_dqd, exact, rtol=0, atol=1e-6 * np.abs(exact).max())
