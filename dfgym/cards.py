@@ -95,7 +95,8 @@ def write_card(out: Path, name: str | None = None) -> Path:
         seeds = evaluation["seeds"]
         lines += [f"Held-out evaluation (`dfgym eval`'s metrics, seeds {seeds[0]}-{seeds[-1]}): success rate "
                   f"{evaluation['success_rate']:.2f}, mean danger-field cost (integral of DF) "
-                  f"{evaluation['danger_field_integral']:.1f}.", ""]
+                  f"{evaluation['danger_field_integral']:.1f}. It acts deterministically (the policy's mean "
+                  "action), as `dfgym eval` does; the training episodes below act stochastically (SB3's exploration noise).", ""]
     lines += ["## Learning curve", "", "![learning curve](learning_curve.png)", "", *_curve_table(episodes, run["steps"]), "",
               "Load it with `dfgym eval --policy " + name + "` (SB3 files are pickles: load only files you trust).", ""]
     if len(episodes["steps"]):
