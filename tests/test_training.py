@@ -1,0 +1,229 @@
+"""RL baselines: the wrappers, the Lagrangian update, ``dfgym train`` runs, the shipped agents."""
+
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import dfgym  # noqa: F401  (registers the envs)
+from dfgym import agents
+from dfgym.__main__ import main
+from dfgym.evaluation import EpisodeTask, run_episode
+from dfgym.lagrangian import DualAscent
+from dfgym.training import ALGOS, load_recipe, make_agent_env
+from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
+
+PLANAR = "dfgym/PlanarReach-v0"
+
+
+# ------------------------------------------------------------------ the Lagrangian update
+def test_dual_ascent_constant_violation_grows_linearly_then_saturates():
+    m = DualAscent(cost_limit=10.0, lr=0.1, lambda_max=2.0)
+    values = [m.update([14.0, 16.0]) for _ in range(8)]  # mean 15: +0.5 per update
+    assert values == pytest.approx([0.5, 1.0, 1.5, 2.0, 2.0, 2.0, 2.0, 2.0])
+
+
+def test_dual_ascent_projects_onto_zero_below_the_limit():
+    m = DualAscent(cost_limit=10.0, lr=0.1, initial=0.3)
+    assert [m.update([8.0]) for _ in range(3)] == pytest.approx([0.1, 0.0, 0.0])
+
+
+def test_dual_ascent_matches_the_recursion_on_a_random_series():
+    rng = np.random.default_rng(0)
+    limit, lr, lam_max = 25.0, 0.02, 5.0
+    m = DualAscent(limit, lr, initial=1.0, lambda_max=lam_max)
+    expected = 1.0
+    for _ in range(200):
+        costs = rng.gamma(2.0, 12.5, size=rng.integers(0, 4))  # mean cost 25, sometimes no episode
+        if costs.size:
+            expected = min(max(expected + lr * (costs.mean() - limit), 0.0), lam_max)
+        assert m.update(costs) == pytest.approx(expected, abs=1e-12)
+
+
+def test_dual_ascent_without_episodes_keeps_lambda():
+    m = DualAscent(cost_limit=1.0, lr=1.0, initial=0.7)
+    assert m.update([]) == 0.7
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"cost_limit": -1.0, "lr": 0.1}, "cost_limit"),
+    ({"cost_limit": 1.0, "lr": 0.0}, "lr"),
+    ({"cost_limit": 1.0, "lr": float("nan")}, "lr"),
+    ({"cost_limit": 1.0, "lr": 0.1, "initial": -0.1}, "initial"),
+    ({"cost_limit": 1.0, "lr": 0.1, "initial": 5.0, "lambda_max": 1.0}, "initial"),
+])
+def test_dual_ascent_rejects_bad_parameters(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        DualAscent(**kwargs)
+
+
+@pytest.mark.parametrize("costs", [[1.0, float("nan")], [-1.0], [[1.0]]])
+def test_dual_ascent_rejects_bad_costs(costs):
+    with pytest.raises(ValueError, match="episode_costs"):
+        DualAscent(1.0, 0.1).update(costs)
+
+
+# ------------------------------------------------------------------ wrappers
+def test_decision_period_equals_repeating_the_action():
+    action = np.array([0.3, -0.2], dtype=np.float32)
+    raw = gym.make(PLANAR)
+    raw.reset(seed=3)
+    rewards, costs = [], []
+    for _ in range(7):
+        obs_raw, reward, *_, info = raw.step(action)
+        rewards.append(reward)
+        costs.append(info["cost"])
+    held = DecisionPeriod(gym.make(PLANAR), 7)
+    held.reset(seed=3)
+    obs, reward, terminated, truncated, info = held.step(action)
+    for key in obs:
+        assert np.array_equal(obs[key], obs_raw[key])
+    assert reward == pytest.approx(sum(rewards), abs=1e-12)
+    assert info["cost"] == pytest.approx(sum(costs), abs=1e-15)
+    assert not (terminated or truncated)
+
+
+def test_decision_period_stops_at_the_time_limit():
+    env = DecisionPeriod(gym.make(PLANAR, max_episode_steps=25), 10)
+    env.reset(seed=0)
+    flags = [env.step(env.action_space.sample() * 0)[3] for _ in range(3)]
+    assert flags == [False, False, True]  # 10 + 10 + 5 control steps
+    assert env.unwrapped.time == pytest.approx(25 * env.unwrapped.control_dt)
+
+
+@pytest.mark.parametrize("period", [0, 1.5, True, -3])
+def test_decision_period_rejects_bad_periods(period):
+    with pytest.raises(ValueError, match="period"):
+        DecisionPeriod(gym.make(PLANAR), period)
+
+
+def test_cost_penalty_and_episode_cost():
+    env = CostPenalty(gym.make(PLANAR, max_episode_steps=30), cost_coef=0.5)
+    env.reset(seed=0)
+    total = 0.0
+    for _ in range(30):
+        _, reward, terminated, truncated, info = env.step(np.array([0.5, 0.5], dtype=np.float32))
+        total += info["cost"]
+        assert reward == pytest.approx(info["task_reward"] - 0.5 * info["cost"], abs=1e-12)
+    assert truncated and info["episode_cost"] == pytest.approx(total, rel=1e-12)
+    env.set_cost_coef(2.0)
+    assert env.cost_coef == 2.0
+    with pytest.raises(ValueError, match="cost_coef"):
+        env.set_cost_coef(-1.0)
+
+
+def test_agent_observation_scaling():
+    env = AgentObservation(gym.make("dfgym/IRB140Reach-v0"))
+    inner = env.env
+    obs_dict, _ = inner.reset(seed=1)
+    obs_dict, *_ = inner.step(np.full(6, 0.5, dtype=np.float32))
+    vector = env.observation(obs_dict)
+    speed = inner.unwrapped.robot_model.qd_max
+    expected = np.concatenate([
+        (obs_dict[k] / speed if k == "qd" else np.log1p(obs_dict[k]) if k in ("sdf", "ddf")
+         else obs_dict[k] / 100.0 if k == "wrench" else obs_dict[k]).ravel()
+        for k in inner.observation_space.spaces
+    ]).astype(np.float32)
+    assert vector.dtype == np.float32 and vector.shape == env.observation_space.shape
+    assert np.array_equal(vector, expected)
+
+
+# ------------------------------------------------------------------ recipes
+def test_every_env_has_a_recipe_for_every_algo():
+    for env_id in dfgym.ENV_IDS:
+        for algo in ALGOS:
+            recipe = load_recipe(env_id, algo)
+            assert recipe.decision_period >= 1 and recipe.eval_episodes >= 1
+            assert ("cost_limit" in recipe.lagrangian) == (algo == "ppo-lag")
+
+
+def test_recipe_errors(tmp_path):
+    with pytest.raises(ValueError, match="algo"):
+        load_recipe(PLANAR, "dqn")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("decision_period = [")
+    with pytest.raises(ValueError, match="TOML"):
+        load_recipe(PLANAR, "ppo", bad)
+    bad.write_text("decision_period = 10\neval_episodes = 1\n[ppo]\n")
+    with pytest.raises(ValueError, match=r"\[sac\]"):
+        load_recipe(PLANAR, "sac", bad)
+
+
+# ------------------------------------------------------------------ dfgym train
+def train_cli(*args):
+    return main(["train", "--no-progress", *args])
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_short_training_run_writes_its_files_and_evaluates(algo, tmp_path, capsys):
+    out = tmp_path / algo
+    assert train_cli("--algo", algo, "--env", "PlanarReach-v0", "--steps", "2000", "--seed", "1",
+                     "--out", str(out), "--eval-episodes", "1", "--eval-max-steps", "200") == 0
+    for name in ("model.zip", "run.json", "progress.csv", "evaluation.json", "monitor/0.monitor.csv"):
+        assert (out / name).is_file(), name
+    assert len(list((out / "checkpoints").glob("model_*_steps.zip"))) >= 1
+    run = json.loads((out / "run.json").read_text())
+    assert (run["algo"], run["steps"], run["seed"], run["decision_period"]) == (algo, 2000, 1, 10)
+    assert run["command"].startswith("dfgym train --no-progress --algo")
+    assert run["evaluation"]["seeds"] == [10_000]
+    spec = agents.parse_policy(str(out))
+    assert (spec.env_id, spec.decision_period, spec.agent_observation) == (PLANAR, 10, True)
+    if algo == "ppo-lag":
+        with (out / "progress.csv").open() as f:
+            rows = list(csv.DictReader(f))
+        lambdas = [float(r["lagrangian/lambda"]) for r in rows if r["lagrangian/lambda"]]
+        assert lambdas[-1] == run["lagrangian"]["final_lambda"]
+
+
+def test_train_cli_errors(capsys, tmp_path):
+    def error(*args):
+        with pytest.raises(SystemExit) as exit_info:
+            train_cli(*args)
+        assert exit_info.value.code == 2
+        return capsys.readouterr().err
+
+    base = ["--steps", "10", "--out", str(tmp_path / "x")]
+    assert "unknown env id" in error("--algo", "ppo", "--env", "Nope-v0", *base)
+    assert "--cost-limit" in error("--algo", "ppo-lag", "--env", "PlanarReach-v0", "--cost-coef", "1", *base)
+    assert "ppo-lag only" in error("--algo", "sac", "--env", "PlanarReach-v0", "--cost-limit", "1", *base)
+    assert "steps" in error("--algo", "ppo", "--env", "PlanarReach-v0", "--steps", "0", "--out", str(tmp_path))
+    (tmp_path / "model.zip").write_bytes(b"")
+    assert "already holds" in error("--algo", "ppo", "--env", "PlanarReach-v0", "--steps", "10", "--out", str(tmp_path))
+
+
+def test_agent_holds_its_action_for_the_decision_period():
+    class Counting:
+        observation_space = AgentObservation(gym.make(PLANAR)).observation_space
+        action_space = gym.make(PLANAR).action_space
+        calls = 0
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            Counting.calls += 1
+            return np.full(2, Counting.calls, dtype=np.float32), state
+
+    env = gym.make(PLANAR)
+    obs, _ = env.reset(seed=0)
+    policy = agents.SB3Policy(Counting(), env, decision_period=4, agent_observation=True)
+    actions = [policy.predict(obs)[0][0] for _ in range(9)]
+    assert actions == [1, 1, 1, 1, 2, 2, 2, 2, 3]
+    assert policy.predict(obs, episode_start=np.array([True]))[0][0] == 4
+
+
+# ------------------------------------------------------------------ shipped agents
+SHIPPED = sorted(agents.shipped_agents())
+
+
+def test_the_agents_the_issue_asks_for_are_shipped():
+    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140"}
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_agent_loads_and_runs_an_episode(name):
+    directory = agents.shipped_agents()[name]
+    assert (directory / "card.md").is_file()
+    spec = agents.parse_policy(name)
+    result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000))
+    assert result.policy == name
+    assert result.metrics["steps"] >= 1 and np.isfinite(result.metrics["danger_field_integral"])
