@@ -227,3 +227,15 @@ def test_shipped_agent_loads_and_runs_an_episode(name):
     result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000))
     assert result.policy == name
     assert result.metrics["steps"] >= 1 and np.isfinite(result.metrics["danger_field_integral"])
+
+
+def test_corrupt_run_directory_is_rejected(tmp_path):
+    (tmp_path / "run.json").write_text("{not json")
+    with pytest.raises(ValueError, match="run.json"):
+        agents.parse_policy(str(tmp_path))
+    (tmp_path / "run.json").write_text(json.dumps({"algo": "ppo", "env_id": PLANAR, "decision_period": 10}))
+    with pytest.raises(ValueError, match="no model.zip"):
+        agents.parse_policy(str(tmp_path))
+    (tmp_path / "run.json").write_text(json.dumps({"algo": "dqn", "env_id": PLANAR, "decision_period": 10}))
+    with pytest.raises(ValueError, match="run.json"):
+        agents.parse_policy(str(tmp_path))
