@@ -146,8 +146,8 @@ class SB3Policy:
         if agent_observation:
             from dfgym.wrappers import AgentObservation
 
-            self._transform = AgentObservation(env).observation
-            expected = AgentObservation(env).observation_space.shape
+            view = AgentObservation(env)
+            self._transform, expected = view.observation, view.observation_space.shape
         elif isinstance(space, gym.spaces.Dict) and not isinstance(model.observation_space, gym.spaces.Dict):
             self._transform = lambda obs: gym.spaces.flatten(space, obs)  # trained under FlattenObservation
             expected = gym.spaces.flatten_space(space).shape

@@ -28,8 +28,8 @@ def training_episodes(out: Path) -> dict[str, np.ndarray]:
             next(f)  # the JSON header line
             rows += [(float(r["t"]), float(r["l"]), float(r["r"]), float(r["episode_cost"]), r["is_success"] == "True")
                      for r in csv.DictReader(f)]
-    rows.sort()
-    t, length, ret, cost, success = (np.array(c, dtype=np.float64) for c in zip(*rows)) if rows else [np.zeros(0)] * 5
+    rows.sort()  # by the wall-clock time at which each episode ended
+    _, length, ret, cost, success = np.array(rows, dtype=np.float64).reshape(-1, 5).T
     return {"steps": np.cumsum(length), "return": ret, "cost": cost, "success": success}
 
 

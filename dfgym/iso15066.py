@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dfgym._checks import non_negative, positive
+
 
 @dataclass(frozen=True)
 class RegionLimits:
@@ -62,21 +64,14 @@ HUMAN_SPEED = 1.6
 """Human approach speed v_h (m/s) when not tracked (ISO 13855 walking speed)."""
 
 
-def _positive(name: str, value: float, allow_zero: bool = False) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0, got {value!r}")
-    return value
-
-
 def robot_effective_mass(moving_mass: float, payload: float = 0.0) -> float:
     """m_R = M/2 + m_L (kg): M the robot's moving mass, m_L the payload."""
-    return _positive("moving_mass", moving_mass) / 2.0 + _positive("payload", payload, allow_zero=True)
+    return positive("moving_mass", moving_mass) / 2.0 + non_negative("payload", payload)
 
 
 def reduced_mass(m_h: float, m_r: float) -> float:
     """mu = (1/m_H + 1/m_R)^-1 (kg)."""
-    return 1.0 / (1.0 / _positive("m_h", m_h) + 1.0 / _positive("m_r", m_r))
+    return 1.0 / (1.0 / positive("m_h", m_h) + 1.0 / positive("m_r", m_r))
 
 
 def max_relative_speed(region: str, m_r: float, transient: bool = True) -> float:
@@ -113,10 +108,10 @@ class SeparationParams:
     v_h: float = HUMAN_SPEED
 
     def __post_init__(self) -> None:
-        _positive("t_r", self.t_r, allow_zero=True)
-        _positive("a", self.a)
+        non_negative("t_r", self.t_r)
+        positive("a", self.a)
         for name in ("c", "z_d", "z_r", "v_h"):
-            _positive(name, getattr(self, name), allow_zero=True)
+            non_negative(name, getattr(self, name))
 
 
 def protective_separation(v_r: np.ndarray | float, params: SeparationParams = SeparationParams()) -> np.ndarray:

@@ -16,23 +16,17 @@ from collections.abc import Sequence
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-
-def _positive(name: str, value: float, allow_zero: bool = False) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
-    return value
+from dfgym._checks import non_negative, positive
 
 
 class DualAscent:
     """The multiplier lambda and its projected dual-ascent update (module docstring)."""
 
     def __init__(self, cost_limit: float, lr: float, initial: float = 0.0, lambda_max: float = 100.0) -> None:
-        self.cost_limit = _positive("cost_limit", cost_limit, allow_zero=True)
-        self.lr = _positive("lr", lr)
-        self.lambda_max = _positive("lambda_max", lambda_max)
-        self.value = _positive("initial", initial, allow_zero=True)
+        self.cost_limit = non_negative("cost_limit", cost_limit)
+        self.lr = positive("lr", lr)
+        self.lambda_max = positive("lambda_max", lambda_max)
+        self.value = non_negative("initial", initial)
         if self.value > self.lambda_max:
             raise ValueError(f"initial must be <= lambda_max = {self.lambda_max}, got {initial!r}")
 

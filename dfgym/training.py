@@ -30,7 +30,6 @@ from importlib import resources
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import stable_baselines3
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
@@ -39,6 +38,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
+from dfgym._checks import integer, non_negative
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
@@ -137,12 +137,6 @@ CHECKPOINTS = 5
 """Checkpoints saved during a run (evenly spaced)."""
 
 
-def _check_int(name: str, value, low: int) -> int:
-    if isinstance(value, bool) or int(value) != value or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-    return int(value)
-
-
 def train(
     env_id: str,
     algo: str,
@@ -163,17 +157,16 @@ def train(
     Returns the run record written to ``out/run.json``. ``cost_coef`` is the fixed penalty of
     ``ppo``/``sac``; ``cost_limit`` overrides the config's limit of ``ppo-lag``.
     """
-    steps, seed, n_envs = _check_int("steps", steps, 1), _check_int("seed", seed, 0), _check_int("n_envs", n_envs, 1)
+    steps, seed, n_envs = integer("steps", steps, 1), integer("seed", seed, 0), integer("n_envs", n_envs, 1)
     recipe = load_recipe(env_id, algo, config)
-    if not np.isfinite(cost_coef) or cost_coef < 0:
-        raise ValueError(f"cost_coef must be finite and >= 0, got {cost_coef!r}")
+    cost_coef = non_negative("cost_coef", cost_coef)
     if algo == "ppo-lag" and cost_coef:
         raise ValueError("--cost-coef does not apply to ppo-lag, whose coefficient is the multiplier (use --cost-limit)")
     if cost_limit is not None:
         if algo != "ppo-lag":
             raise ValueError(f"--cost-limit applies to ppo-lag only, not {algo}")
         recipe = replace(recipe, lagrangian={**recipe.lagrangian, "cost_limit": float(cost_limit)})
-    episodes = recipe.eval_episodes if eval_episodes is None else _check_int("eval_episodes", eval_episodes, 0)
+    episodes = recipe.eval_episodes if eval_episodes is None else integer("eval_episodes", eval_episodes, 0)
     out = Path(out)
     if (out / "model.zip").exists():
         raise ValueError(f"--out {out} already holds a trained model; choose another directory")

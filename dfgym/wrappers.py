@@ -10,6 +10,8 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from dfgym._checks import integer, non_negative
+
 
 class SafetyStep(gym.Wrapper):
     """Return the 6-tuple ``(obs, reward, cost, terminated, truncated, info)`` of safe-RL libraries.
@@ -34,10 +36,8 @@ class DecisionPeriod(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, period: int) -> None:
-        if isinstance(period, bool) or int(period) != period or period < 1:
-            raise ValueError(f"period must be an integer >= 1, got {period!r}")
         super().__init__(env)
-        self.period = int(period)
+        self.period = integer("period", period, 1)
 
     def step(self, action):
         reward, cost, touched = 0.0, 0.0, 0.0
@@ -68,10 +68,7 @@ class CostPenalty(gym.Wrapper):
 
     def set_cost_coef(self, cost_coef: float) -> None:
         """Use ``cost_coef`` (finite, >= 0) from the next step on."""
-        value = float(cost_coef)
-        if not np.isfinite(value) or value < 0.0:
-            raise ValueError(f"cost_coef must be finite and >= 0, got {cost_coef!r}")
-        self.cost_coef = value
+        self.cost_coef = non_negative("cost_coef", cost_coef)
 
     def reset(self, **kwargs):
         self._episode_cost = 0.0

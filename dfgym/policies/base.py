@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dfgym._checks import positive
 from dfgym.danger_field import DangerFieldParams
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive
@@ -46,17 +47,6 @@ PAPER_PARAMETERS = {
     "planar2dof": dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0),
     "irb140": dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5)),
 }
-
-
-def positive(name: str, value) -> float:
-    """``value`` as a float, or ValueError naming ``name`` unless finite and > 0."""
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return value
 
 
 def damping_matrix(k_d, n: int) -> np.ndarray:

@@ -16,7 +16,8 @@ import numpy as np
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import attractive
-from dfgym.policies.base import PAPER_PARAMETERS, Policy, positive
+from dfgym._checks import positive
+from dfgym.policies.base import PAPER_PARAMETERS, Policy
 from dfgym.scenarios import FIRAS_SDF_THRESHOLD
 
 

@@ -1,0 +1,33 @@
+"""Argument checks shared by the package: a ValueError that names the argument, or the value."""
+
+from __future__ import annotations
+
+import math
+
+
+def real(name: str, value, low: float = 0.0, strict: bool = True) -> float:
+    """``value`` as a float; ValueError naming ``name`` unless finite and > ``low`` (>= if not ``strict``)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(number) or number < low or (strict and number == low):
+        raise ValueError(f"{name} must be finite and {'>' if strict else '>='} {low:g}, got {value!r}")
+    return number
+
+
+def positive(name: str, value) -> float:
+    """``value`` as a float; ValueError naming ``name`` unless finite and > 0."""
+    return real(name, value)
+
+
+def non_negative(name: str, value) -> float:
+    """``value`` as a float; ValueError naming ``name`` unless finite and >= 0."""
+    return real(name, value, strict=False)
+
+
+def integer(name: str, value, low: int) -> int:
+    """``value`` as an int; ValueError naming ``name`` unless an integer (not a bool) >= ``low``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
