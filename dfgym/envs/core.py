@@ -184,10 +184,9 @@ class DangerFieldEnv(gym.Env):
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
         error, reached = self._task_status(kin, qd)
-        goal = self.goal
         terminated, success = self._task_transition(reached)  # may set a new goal
         reward = self.progress_weight * (self._previous_error - error) + self.success_bonus * float(success)
-        self._previous_error = error if self.goal is goal else self._task_status(kin, qd)[0]
+        self._previous_error = self._task_status(kin, qd)[0]  # the error to the goal now set
         self._needs_reset = terminated
         obs, info = self._observation(q, qd, kin, error, success, clipped)
         if self.render_mode == "human":
@@ -195,7 +194,7 @@ class DangerFieldEnv(gym.Env):
         return obs, reward, terminated, False, info
 
     goal: np.ndarray
-    """The current goal (subclasses set it; a new goal is a new array)."""
+    """The current goal (subclasses set it)."""
     progress_weight = 10.0
     """Reward per metre of task-error decrease (the dense progress term)."""
     success_bonus = 10.0

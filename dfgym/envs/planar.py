@@ -59,7 +59,7 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
             action_scale=None, danger_field_params=DangerFieldParams(eps=eps),
             goal_dim=2, n_points=len(scenario.obstacles), render_mode=render_mode,
         )
-        self._centres = np.array([[x, y, 0.0] for x, y, _ in scenario.obstacles])
+        self._centres = scenario.points
         self._amplitude = np.zeros((2, *self._centres.shape))
         self._frequency = np.zeros((2, len(self._centres), 1))
         self._phase = np.zeros((2, *self._centres.shape))

@@ -66,6 +66,16 @@ def damping_matrix(k_d, n: int) -> np.ndarray:
     return k
 
 
+def paper_default(robot_name: str, name: str, value):
+    """``value``, or the paper's value of parameter ``name`` for ``robot_name`` if it is None."""
+    if value is not None:
+        return value
+    if robot_name not in PAPER_PARAMETERS:
+        raise ValueError(f"{name}: no paper default for robot {robot_name!r} (known: "
+                         f"{', '.join(PAPER_PARAMETERS)}); pass it explicitly")
+    return PAPER_PARAMETERS[robot_name][name]
+
+
 class Policy:
     """Base class: attractive law (eq 18-19) with damping K_D; subclasses add their own terms.
 
@@ -116,12 +126,7 @@ class Policy:
 
     def paper_default(self, name: str, value):
         """``value``, or the paper's value of parameter ``name`` for this robot if it is None."""
-        if value is not None:
-            return value
-        if self.robot.name not in PAPER_PARAMETERS:
-            raise ValueError(f"{name}: no paper default for robot {self.robot.name!r} (known: "
-                             f"{', '.join(PAPER_PARAMETERS)}); pass it explicitly")
-        return PAPER_PARAMETERS[self.robot.name][name]
+        return paper_default(self.robot.name, name, value)
 
     @classmethod
     def from_env(cls, env, **params) -> Policy:

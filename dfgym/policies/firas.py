@@ -17,7 +17,7 @@ from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import attractive
 from dfgym._checks import positive
-from dfgym.policies.base import PAPER_PARAMETERS, Policy
+from dfgym.policies.base import Policy, paper_default
 from dfgym.scenarios import FIRAS_SDF_THRESHOLD
 
 
@@ -91,12 +91,8 @@ def firas_descent(
     goal = np.asarray(goal, dtype=np.float64)
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     q = np.asarray(q0, dtype=np.float64).copy()
-    paper = PAPER_PARAMETERS.get(robot.name, {})
-    try:
-        gamma, k_p, k_o, zeta = (positive(name, paper[name] if value is None else value)
-                                 for name, value in (("gamma", gamma), ("k_p", k_p), ("k_o", k_o), ("zeta", zeta)))
-    except KeyError as missing:
-        raise ValueError(f"{missing.args[0]}: no paper default for robot {robot.name!r}; pass it explicitly") from None
+    gamma, k_p, k_o, zeta = (positive(name, paper_default(robot.name, name, value))
+                             for name, value in (("gamma", gamma), ("k_p", k_p), ("k_o", k_o), ("zeta", zeta)))
     positive("sdf_threshold", sdf_threshold)
     positive("step", step)
     if int(iterations) != iterations or iterations < 0:
