@@ -11,7 +11,6 @@ Anything else is reachable through :attr:`World.client`.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -22,16 +21,13 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from dfgym._checks import non_negative, positive
+
 GRAVITY = (0.0, 0.0, -9.81)
 SOLVER_ITERATIONS = 50  # set explicitly, not left to the default
 
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
 _GREY = (0.6, 0.6, 0.6, 1.0)
-
-
-def _check_positive(name: str, value: float) -> None:
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 @contextlib.contextmanager
@@ -71,7 +67,7 @@ class World:
     """
 
     def __init__(self, timestep: float, gui: bool = False) -> None:
-        _check_positive("timestep", timestep)
+        positive("timestep", timestep)
         self.timestep = float(timestep)
         with _quiet_stdout():  # PyBullet's C code prints "argv[0]=" on connect
             self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
@@ -140,7 +136,7 @@ class World:
     ) -> int:
         """A box of the given half extents (m); mass 0 makes it static."""
         for h in half_extents:
-            _check_positive("half_extents", h)
+            positive("half_extents", h)
         return self._create(pybullet.GEOM_BOX, dict(halfExtents=half_extents),
                             dict(halfExtents=half_extents), position, orientation, mass, rgba)
 
@@ -152,7 +148,7 @@ class World:
         rgba: Sequence[float] = _GREY,
     ) -> int:
         """A sphere of the given radius (m); mass 0 makes it static."""
-        _check_positive("radius", radius)
+        positive("radius", radius)
         return self._create(pybullet.GEOM_SPHERE, dict(radius=radius), dict(radius=radius),
                             position, _IDENTITY, mass, rgba)
 
@@ -182,23 +178,22 @@ class World:
 
     def _create_axial(self, geom: int, radius: float, length: float, position, orientation, mass, rgba) -> int:
         """A capsule or cylinder: PyBullet names its length ``height`` in collision shapes."""
-        _check_positive("radius", radius)
-        _check_positive("length", length)
+        positive("radius", radius)
+        positive("length", length)
         return self._create(geom, dict(radius=radius, height=length), dict(radius=radius, length=length),
                             position, orientation, mass, rgba)
 
     def create_marker(self, radius: float, position: Sequence[float],
                       rgba: Sequence[float] = (0.1, 0.8, 0.2, 0.6)) -> int:
         """A visual-only sphere (no collision shape), e.g. a goal; move it like any body."""
-        _check_positive("radius", radius)
+        positive("radius", radius)
         return self._create(pybullet.GEOM_SPHERE, None, dict(radius=radius), position,
                             _IDENTITY, 0.0, rgba)
 
     def _create(self, geom: int, collision: dict | None, visual: dict,
                 position: Sequence[float], orientation: Sequence[float], mass: float,
                 rgba: Sequence[float]) -> int:
-        if not (math.isfinite(mass) and mass >= 0.0):
-            raise ValueError(f"mass must be a finite number >= 0, got {mass!r}")
+        mass = non_negative("mass", mass)
         c = self.client
         shape = -1 if collision is None else c.createCollisionShape(geom, **collision)
         return c.createMultiBody(
