@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dfgym._checks import positive
+from dfgym._checks import non_negative, positive
 from dfgym.danger_field import DangerFieldParams
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive
@@ -33,13 +33,7 @@ class FieldGain:
     factor: float
 
     def __post_init__(self) -> None:
-        try:
-            factor = float(self.factor)
-        except (TypeError, ValueError):
-            raise ValueError(f"FieldGain factor must be a real number, got {self.factor!r}") from None
-        if not np.isfinite(factor) or factor < 0.0:
-            raise ValueError(f"FieldGain factor must be finite and >= 0, got {self.factor!r}")
-        object.__setattr__(self, "factor", factor)
+        object.__setattr__(self, "factor", non_negative("FieldGain factor", self.factor))
 
 
 # Section 4 (planar arm) and section 6 (IRB-140) parameters, by robot name.

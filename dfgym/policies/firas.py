@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dfgym._checks import positive
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import attractive
-from dfgym._checks import positive
 from dfgym.policies.base import Policy, paper_default
 from dfgym.scenarios import FIRAS_SDF_THRESHOLD
 

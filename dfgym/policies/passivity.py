@@ -4,20 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from dfgym._checks import non_negative
 from dfgym.danger_field import danger_field
 from dfgym.policies.base import FieldGain, Policy
 
 
 def _gain(name: str, value) -> float | FieldGain:
-    if isinstance(value, FieldGain):
-        return value
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a float >= 0 or a FieldGain, got {value!r}") from None
-    if not np.isfinite(value) or value < 0.0:
-        raise ValueError(f"{name} must be finite and >= 0 (or a FieldGain), got {value!r}")
-    return value
+    """A FieldGain as it is, otherwise a float >= 0 (ValueError naming ``name``)."""
+    return value if isinstance(value, FieldGain) else non_negative(name, value)
 
 
 class PassivityController(Policy):
