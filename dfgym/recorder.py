@@ -84,7 +84,7 @@ class EpisodeRecorder:
         self._state(obs, info)
 
     def record(self) -> EpisodeRecord:
-        """The recorded arrays (and the cycle counters, if the env has them)."""
+        """The recorded arrays (and the cycle counters, if the env's info reports them)."""
         s, st = self._steps, self._states
         human = self._human is not None
         contacts = self._contacts
@@ -103,12 +103,13 @@ class EpisodeRecorder:
             contact_regions=tuple(c[1] for c in contacts),
             contact_speeds=np.array([c[2] for c in contacts], dtype=np.float64) if human else None,
             m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD) if human else None,
-            cycles=getattr(self._env, "cycles", None) if getattr(self._env, "task", None) == "cycle" else None,
-            goals_reached=getattr(self._env, "goals_reached", None) if getattr(self._env, "task", None) == "cycle" else None,
+            cycles=self._info.get("cycles"),
+            goals_reached=self._info.get("goals_reached"),
         )
 
     # ---------------------------------------------------------------------- per state
     def _state(self, obs, info) -> None:
+        self._info = info  # the latest: its cycle counters, if the env reports them
         st = self._states
         kin = self._model.kinematics(obs["q"])
         qd = obs["qd"]
