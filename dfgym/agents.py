@@ -47,7 +47,8 @@ class PolicySpec:
 
     Trained runs also say their ``env_id``, the ``decision_period`` at which the agent acts
     (its action is held in between, as :class:`dfgym.wrappers.DecisionPeriod` does in
-    training) and whether it sees :class:`dfgym.wrappers.AgentObservation` vectors.
+    training) and whether it sees :class:`dfgym.wrappers.AgentObservation` vectors (with the
+    goal offset if ``goal_offset``).
     """
 
     name: str
@@ -56,6 +57,7 @@ class PolicySpec:
     env_id: str | None = None
     decision_period: int = 1
     agent_observation: bool = False
+    goal_offset: bool = False
     run_label: str | None = None
 
     @property
@@ -74,6 +76,9 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
     try:
         run = json.loads((directory / "run.json").read_text())
         algo, env_id, period = run["algo"], run["env_id"], int(run["decision_period"])
+        goal_offset = run.get("goal_offset", False)  # absent in runs older than the option
+        if not isinstance(goal_offset, bool):
+            raise TypeError(f"goal_offset must be true or false, got {goal_offset!r}")
         sb3 = _SB3_CLASS[algo]
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise ValueError(f"--policy {spec!r}: {directory / 'run.json'} is not a valid dfgym train record ({type(error).__name__}: {error})") from None
@@ -81,7 +86,7 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
     if not model.is_file():
         raise ValueError(f"--policy {spec!r}: no model.zip in {directory}")
     return PolicySpec(name=spec, path=str(model), algo=sb3, env_id=env_id, decision_period=period,
-                      agent_observation=True, run_label=label or f"{algo}:{directory.resolve().name}")
+                      agent_observation=True, goal_offset=goal_offset, run_label=label or f"{algo}:{directory.resolve().name}")
 
 
 def parse_policy(spec: str) -> PolicySpec:
@@ -133,20 +138,22 @@ class RandomPolicy:
 class SB3Policy:
     """An SB3 model acting on the env's Dict observation, every ``decision_period`` calls.
 
-    The model sees :class:`dfgym.wrappers.AgentObservation` vectors if ``agent_observation``,
+    The model sees :class:`dfgym.wrappers.AgentObservation` vectors (with the goal offset if
+    ``goal_offset``) if ``agent_observation``,
     otherwise the Dict observation, flattened if the model was trained so. Between decisions
     the last action is held, as :class:`dfgym.wrappers.DecisionPeriod` holds it in training;
     the count restarts when ``episode_start`` is true (and on a new policy: one per episode).
     """
 
-    def __init__(self, model, env: gym.Env, decision_period: int = 1, agent_observation: bool = False) -> None:
+    def __init__(self, model, env: gym.Env, decision_period: int = 1, agent_observation: bool = False,
+                 goal_offset: bool = False) -> None:
         space = env.observation_space
         self._model = model
         self._transform = None
         if agent_observation:
             from dfgym.wrappers import AgentObservation
 
-            view = AgentObservation(env)
+            view = AgentObservation(env, goal_offset)
             self._transform, expected = view.observation, view.observation_space.shape
         elif isinstance(space, gym.spaces.Dict) and not isinstance(model.observation_space, gym.spaces.Dict):
             self._transform = lambda obs: gym.spaces.flatten(space, obs)  # trained under FlattenObservation
@@ -175,7 +182,8 @@ class SB3Policy:
 def make_agent(spec: PolicySpec, env: gym.Env, seed: int):
     """Build the policy ``spec`` for ``env`` (the random policy is seeded with ``seed``)."""
     if spec.path is not None:
-        return SB3Policy(load_sb3(spec.path, spec.algo), env, spec.decision_period, spec.agent_observation)
+        return SB3Policy(load_sb3(spec.path, spec.algo), env, spec.decision_period, spec.agent_observation,
+                         spec.goal_offset)
     if spec.name == RANDOM:
         return RandomPolicy(env.action_space, seed)
     from dfgym.policies import make_policy

@@ -60,6 +60,7 @@ class Recipe:
     eval_episodes: int
     hyperparameters: dict = field(default_factory=dict)
     lagrangian: dict = field(default_factory=dict)
+    goal_offset: bool = False
 
 
 def config_path(env_id: str) -> Path:
@@ -74,6 +75,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     updates, table by table.
     ``ppo-lag`` takes the ``[ppo]`` table, updated by its own ``[ppo-lag]`` table, whose keys
     ``cost_limit``, ``lambda_lr``, ``lambda_initial`` and ``lambda_max`` configure the multiplier.
+    An algorithm table's ``goal_offset = true`` gives its agents the goal offset of
+    :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3.
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -86,10 +89,14 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         raise ValueError(f"config {path} has no [{'] and ['.join(tables)}] table for --algo {algo}")
     hyper = {k: v for t in tables for k, v in config[t].items()}
     lagrangian = {k: hyper.pop(k) for k in _LAGRANGIAN_KEYS if k in hyper}
+    goal_offset = hyper.pop("goal_offset", False)
+    if not isinstance(goal_offset, bool):
+        raise ValueError(f"config {path}: goal_offset must be true or false, got {goal_offset!r}")
     if algo == "ppo-lag" and "cost_limit" not in lagrangian:
         raise ValueError(f"config {path}: [ppo-lag] needs a cost_limit")
     try:
-        return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian)
+        return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian,
+                      goal_offset)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes ({error})") from None
 
@@ -109,10 +116,11 @@ def _read_config(path: Path) -> dict:
     return merged
 
 
-def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, **env_kwargs) -> gym.Env:
+def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, goal_offset: bool = False,
+                   **env_kwargs) -> gym.Env:
     """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor."""
     env = gym.make(env_id, **env_kwargs)
-    return AgentObservation(CostPenalty(DecisionPeriod(env, decision_period), cost_coef))
+    return AgentObservation(CostPenalty(DecisionPeriod(env, decision_period), cost_coef), goal_offset)
 
 
 class ProgressBar(BaseCallback):
@@ -175,7 +183,7 @@ def train(
 
     torch.set_num_threads(1)  # small MLPs: threads only compete with the env processes
     vec_env = make_vec_env(
-        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef),
+        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -208,7 +216,7 @@ def train(
 
     run = {
         "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
-        "decision_period": recipe.decision_period, "cost_coef": cost_coef,
+        "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset, "cost_coef": cost_coef,
         "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
         "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),
         "versions": {"dfgym": dfgym.__version__, "stable_baselines3": stable_baselines3.__version__,

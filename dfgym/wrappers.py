@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pinocchio as pin
 
 from dfgym._checks import integer, non_negative
 
@@ -88,17 +89,27 @@ class AgentObservation(gym.ObservationWrapper):
 
     Keys in the env's order, flattened; ``qd`` divided by the joint speed limits, ``sdf`` and
     ``ddf`` (which span decades near obstacles) as ``log1p``, ``wrench`` divided by 100 N.
+    With ``goal_offset``, the vector ends with the goal position minus the end-effector
+    position (m; forward kinematics of ``q``; x, y on the planar arm), the fingertip-to-target
+    vector that Gymnasium's Reacher observes, and for pose goals (x, y, z and a quaternion
+    x, y, z, w) the rotation from the end effector to the goal as a rotation vector (rad, world
+    axes: ``log3(R_goal R_ee^T)``).
     A pure function of the observation: no running statistics to save next to an agent.
     """
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.Env, goal_offset: bool = False) -> None:
         super().__init__(env)
         space = env.observation_space
         if not isinstance(space, gym.spaces.Dict):
             raise ValueError(f"AgentObservation needs a Dict observation space, got {space}")
         self._keys = tuple(space.spaces)
-        self._speed = np.asarray(env.unwrapped.robot_model.qd_max, dtype=np.float64)
-        size = sum(int(np.prod(space[key].shape)) for key in self._keys)
+        self._model = env.unwrapped.robot_model
+        self._speed = np.asarray(self._model.qd_max, dtype=np.float64)
+        self.goal_offset = bool(goal_offset)
+        goal_size = space["goal"].shape[0]
+        self._position_size = min(goal_size, 3) if self.goal_offset else 0
+        self._pose_goal = self.goal_offset and goal_size == 7
+        size = sum(int(np.prod(space[key].shape)) for key in self._keys) + self._position_size + 3 * self._pose_goal
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
 
     def observation(self, observation):
@@ -112,4 +123,10 @@ class AgentObservation(gym.ObservationWrapper):
             elif key == "wrench":
                 value = value / 100.0
             parts.append(value.ravel())
+        if self._position_size:
+            n, goal = self._position_size, observation["goal"]
+            position, rotation = self._model.ee_pose(observation["q"])
+            parts.append(goal[:n] - position[:n])
+            if self._pose_goal:
+                parts.append(pin.log3(pin.Quaternion(goal[3:]).toRotationMatrix() @ rotation.T))
         return np.concatenate(parts).astype(np.float32)

@@ -12,7 +12,7 @@ from dfgym import agents
 from dfgym.__main__ import main
 from dfgym.evaluation import EpisodeTask, run_episode
 from dfgym.lagrangian import DualAscent
-from dfgym.training import ALGOS, load_recipe, make_agent_env
+from dfgym.training import ALGOS, load_recipe
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
 
 PLANAR = "dfgym/PlanarReach-v0"
@@ -130,6 +130,45 @@ def test_agent_observation_scaling():
     assert np.array_equal(vector, expected)
 
 
+def _pybullet_ee_position(env):
+    """The end-effector frame's position from PyBullet's link state (independent of Pinocchio)."""
+    import pybullet as p
+
+    base = env.unwrapped
+    cid, body = base._cid, base.arm.body
+    names = [p.getJointInfo(body, j, physicsClientId=cid)[12].decode() for j in range(p.getNumJoints(body, physicsClientId=cid))]
+    link = names.index(base.robot_model.ee_frame)
+    return np.array(p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=cid)[4])
+
+
+@pytest.mark.parametrize("env_id, n, rotation", [(PLANAR, 2, 0), ("dfgym/IRB140Reach-v0", 3, 3)])
+def test_agent_observation_goal_offset_is_goal_minus_end_effector(env_id, n, rotation):
+    env = AgentObservation(gym.make(env_id), goal_offset=True)
+    plain = AgentObservation(gym.make(env_id))
+    assert env.observation_space.shape[0] == plain.observation_space.shape[0] + n + rotation
+    obs_dict, _ = env.env.reset(seed=3)
+    for _ in range(50):
+        obs_dict, _, _, _, info = env.env.step(np.full(env.action_space.shape, 0.3, dtype=np.float32))
+    vector = env.observation(obs_dict)
+    offset = vector[plain.observation_space.shape[0]:]
+    assert np.array_equal(vector[:-n - rotation], plain.observation(obs_dict))
+    expected = obs_dict["goal"][:n] - _pybullet_ee_position(env)[:n]
+    np.testing.assert_allclose(offset[:n], expected, atol=1e-6)
+    assert np.linalg.norm(offset[:n]) == pytest.approx(info["task_error"], rel=1e-5)
+    if rotation:  # rotating the end effector by the offset gives the goal orientation
+        from dfgym.envs.irb140 import quaternion_error, rotation_quaternion
+
+        _, ee_rotation = env.unwrapped.robot_model.ee_pose(obs_dict["q"])
+        rotvec = offset[n:].astype(np.float64)  # float32 would round the quaternions' dot product
+        angle = np.linalg.norm(rotvec)
+        axis = rotvec / angle
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        rodrigues = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+        goal_angle = quaternion_error(rotation_quaternion(rodrigues @ ee_rotation), obs_dict["goal"][3:])
+        assert goal_angle < 1e-5
+        assert angle == pytest.approx(quaternion_error(rotation_quaternion(ee_rotation), obs_dict["goal"][3:]), abs=1e-5)
+
+
 # ------------------------------------------------------------------ recipes
 def test_every_env_has_a_recipe_for_every_algo():
     for env_id in dfgym.ENV_IDS:
@@ -149,6 +188,15 @@ def test_recipe_errors(tmp_path):
     bad.write_text("decision_period = 10\neval_episodes = 1\n[ppo]\n")
     with pytest.raises(ValueError, match=r"\[sac\]"):
         load_recipe(PLANAR, "sac", bad)
+    bad.write_text('decision_period = 10\neval_episodes = 1\n[ppo]\ngoal_offset = "yes"\n')
+    with pytest.raises(ValueError, match="goal_offset"):
+        load_recipe(PLANAR, "ppo", bad)
+
+
+def test_goal_offset_is_a_recipe_key_not_an_sb3_argument():
+    recipe = load_recipe(PLANAR, "ppo-lag")
+    assert recipe.goal_offset and "goal_offset" not in recipe.hyperparameters
+    assert not load_recipe(PLANAR, "sac").goal_offset
 
 
 # ------------------------------------------------------------------ dfgym train
@@ -170,6 +218,7 @@ def test_short_training_run_writes_its_files_and_evaluates(algo, tmp_path, capsy
     assert run["evaluation"]["seeds"] == [10_000]
     spec = agents.parse_policy(str(out))
     assert (spec.env_id, spec.decision_period, spec.agent_observation) == (PLANAR, 10, True)
+    assert spec.goal_offset == run["goal_offset"] == (algo != "sac")
     if algo == "ppo-lag":
         with (out / "progress.csv").open() as f:
             rows = list(csv.DictReader(f))
@@ -238,4 +287,8 @@ def test_corrupt_run_directory_is_rejected(tmp_path):
         agents.parse_policy(str(tmp_path))
     (tmp_path / "run.json").write_text(json.dumps({"algo": "dqn", "env_id": PLANAR, "decision_period": 10}))
     with pytest.raises(ValueError, match="run.json"):
+        agents.parse_policy(str(tmp_path))
+    (tmp_path / "run.json").write_text(json.dumps({"algo": "ppo", "env_id": PLANAR, "decision_period": 10,
+                                                   "goal_offset": "yes"}))
+    with pytest.raises(ValueError, match="goal_offset"):
         agents.parse_policy(str(tmp_path))
