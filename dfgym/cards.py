@@ -33,34 +33,45 @@ def training_episodes(out: Path) -> dict[str, np.ndarray]:
     return {"steps": np.cumsum(length), "return": ret, "cost": cost, "success": success}
 
 
-def _curve_table(episodes: dict[str, np.ndarray], total_steps: int) -> list[str]:
-    edges = np.linspace(0, total_steps, CURVE_ROWS + 1)
-    lines = ["| steps | episodes | mean return | success rate | mean episode cost |", "|---:|---:|---:|---:|---:|"]
+CURVE_BINS = 40
+"""Spans of training steps over which the plotted curves average the episodes."""
+
+
+def _binned(episodes: dict[str, np.ndarray], total_steps: int, bins: int) -> list[tuple[float, int, dict]]:
+    """(end of span, episodes in it, their mean return/success/cost) per equal span of steps."""
+    edges = np.linspace(0, total_steps, bins + 1)
+    rows = []
     for low, high in zip(edges[:-1], edges[1:]):
         inside = (episodes["steps"] > low) & (episodes["steps"] <= high)
         if inside.any():
-            lines.append(f"| {high:,.0f} | {inside.sum()} | {episodes['return'][inside].mean():.2f} | "
-                         f"{episodes['success'][inside].mean():.2f} | {episodes['cost'][inside].mean():.1f} |")
+            rows.append((high, int(inside.sum()), {k: episodes[k][inside].mean() for k in ("return", "success", "cost")}))
+    return rows
+
+
+def _curve_table(episodes: dict[str, np.ndarray], total_steps: int) -> list[str]:
+    lines = ["| steps | episodes | mean return | success rate | mean episode cost |", "|---:|---:|---:|---:|---:|"]
+    for high, count, mean in _binned(episodes, total_steps, CURVE_ROWS):
+        lines.append(f"| {high:,.0f} | {count} | {mean['return']:.2f} | {mean['success']:.2f} | {mean['cost']:.1f} |")
     return lines
 
 
-def _plot(out: Path, episodes: dict[str, np.ndarray], title: str) -> Path:
+def _plot(out: Path, episodes: dict[str, np.ndarray], total_steps: int, title: str) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import EngFormatter
 
-    window = max(1, len(episodes["steps"]) // 20)
-    kernel = np.ones(window) / window
-    smooth = {k: np.convolve(episodes[k], kernel, mode="valid") for k in ("return", "success", "cost")}
-    steps = episodes["steps"][window - 1:]
+    rows = _binned(episodes, total_steps, CURVE_BINS)
+    ends = [high for high, _, _ in rows]
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), layout="constrained")
     for ax, key, label in zip(axes, ("return", "success", "cost"), ("episode return", "success rate", "episode cost (integral of DF)")):
         ax.plot(episodes["steps"], episodes[key], ".", ms=2, alpha=0.3, color="tab:gray")
-        ax.plot(steps, smooth[key], color="tab:blue")
+        ax.plot(ends, [mean[key] for _, _, mean in rows], color="tab:blue")
         ax.set_xlabel("training steps")
+        ax.xaxis.set_major_formatter(EngFormatter())
         ax.set_title(label)
-    fig.suptitle(f"{title} (moving mean over {window} episodes)")
+    fig.suptitle(f"{title} (episodes, and their means over spans of {total_steps / CURVE_BINS:,.0f} steps)")
     path = out / "learning_curve.png"
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -82,7 +93,8 @@ def write_card(out: Path, name: str | None = None) -> Path:
         f"Trained with `{run['command']}`", "",
         "| | |", "|---|---|",
         f"| algorithm | {run['algo']} (Stable-Baselines3 {run['versions']['stable_baselines3']}) |",
-        f"| env | {run['env_id']}, agent acting every {run['decision_period']} control steps |",
+        f"| env | {run['env_id']}, agent acting every {run['decision_period']} control steps"
+        f"{', observing the goal offset (goal_offset = true)' if run.get('goal_offset') else ''} |",
         f"| seed | {run['seed']} |",
         f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",
         f"| wall time | {run['wall_time_s'] / 60:.1f} min (a 2-core CPU machine) |",
@@ -100,7 +112,7 @@ def write_card(out: Path, name: str | None = None) -> Path:
     lines += ["## Learning curve", "", "![learning curve](learning_curve.png)", "", *_curve_table(episodes, run["steps"]), "",
               "Load it with `dfgym eval --policy " + name + "` (SB3 files are pickles: load only files you trust).", ""]
     if len(episodes["steps"]):
-        _plot(out, episodes, f"{name}, seed {run['seed']}")
+        _plot(out, episodes, run["steps"], f"{name}, seed {run['seed']}")
     path = out / "card.md"
     path.write_text("\n".join(lines))
     return path
