@@ -9,6 +9,10 @@ PandaReach-v3 (25 Hz, 20 physics substeps). fps = agent steps per wall second of
 ``model.learn`` (rollouts and updates), median of ``--repeat`` runs. Target (issue 6): every
 dfgym figure >= 1.5x PandaReach-v3's with as many envs, measured in the same run. panda-gym is a
 benchmark-only dependency (``pip install panda-gym``); without it only the dfgym figures print.
+
+Two more rows bound what any env can reach: ``no-op env``, the same PPO on an env whose step
+does nothing (PlanarReach-v0's agent spaces; SB3's own cost per step), and, per dfgym env, its
+``env only`` time per decision (random actions, no learning).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import statistics
 import time
 
 import gymnasium as gym
+import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
@@ -35,6 +40,40 @@ def panda_env() -> gym.Env:
     import panda_gym  # noqa: F401  (registers PandaReach-v3)
 
     return gym.wrappers.FlattenObservation(gym.make("PandaReach-v3"))
+
+
+class NoOpEnv(gym.Env):
+    """PlanarReach-v0's agent observation and action spaces; a step costs nothing; 1,500 steps."""
+
+    def __init__(self) -> None:
+        template = make_agent_env("dfgym/PlanarReach-v0", DECISION_PERIOD)
+        self.observation_space, self.action_space = template.observation_space, template.action_space
+        template.close()
+        self._obs = np.zeros(self.observation_space.shape, dtype=np.float32)
+        self._t = 0
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._t = 0
+        return self._obs, {}
+
+    def step(self, action):
+        self._t += 1
+        return self._obs, 0.0, False, self._t >= 1500, {}
+
+
+def decision_time(env_id: str, decisions: int = 500) -> float:
+    """Seconds per agent decision of ``env_id`` in the training wrappers, random actions."""
+    env = make_agent_env(env_id, DECISION_PERIOD)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    start = time.perf_counter()
+    for _ in range(decisions):
+        if any(env.step(env.action_space.sample())[2:4]):
+            env.reset()
+    elapsed = (time.perf_counter() - start) / decisions
+    env.close()
+    return elapsed
 
 
 def fps(make_env, n_envs: int, steps: int, repeat: int) -> float:
@@ -70,10 +109,19 @@ def main() -> None:
         panda = fps(panda_env, n_envs, args.steps, args.repeat) if have_panda else None
         if panda is not None:
             print(f"PandaReach-v3          {n_envs} env(s): {panda:7.0f} fps")
+        noop = fps(NoOpEnv, n_envs, args.steps, args.repeat)
+        ratio = f"   {noop / panda:.2f}x PandaReach-v3: the ceiling of any env" if panda else ""
+        print(f"{'no-op env':22s} {n_envs} env(s): {noop:7.0f} fps{ratio}")
         for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
             rate = fps(functools.partial(make_agent_env, env_id, DECISION_PERIOD), n_envs, args.steps, args.repeat)
             ratio = f"   {rate / panda:.2f}x PandaReach-v3 (target 1.5x)" if panda else ""
             print(f"{env_id.split('/')[-1]:22s} {n_envs} env(s): {rate:7.0f} fps{ratio}")
+        if panda is not None and n_envs == 1:
+            budget = 1.0 / (1.5 * panda) - 1.0 / noop  # one process: SB3's time plus the env's
+            print(f"time per decision left to an env at 1.5x PandaReach-v3 (1 env): {budget * 1e6:.0f} us")
+    for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
+        print(f"{env_id.split('/')[-1]:22s} env only: {decision_time(env_id) * 1e6:7.0f} us per decision "
+              f"({DECISION_PERIOD} control steps)")
 
 
 if __name__ == "__main__":
