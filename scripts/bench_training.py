@@ -30,6 +30,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import dfgym  # noqa: F401  (registers the envs)
+from dfgym.danger_field import danger_field
 from dfgym.training import make_agent_env
 
 PPO_SETUP = dict(n_steps=1024, batch_size=256, n_epochs=10, policy_kwargs={"net_arch": [64, 64]})
@@ -62,8 +63,9 @@ class NoOpEnv(gym.Env):
         return self._obs, 0.0, False, self._t >= 1500, {}
 
 
-def decision_time(env_id: str, decisions: int = 500) -> float:
-    """Seconds per agent decision of ``env_id`` in the training wrappers, random actions."""
+def decision_time(env_id: str, decisions: int = 500) -> tuple[float, float]:
+    """Seconds per agent decision of ``env_id`` in the training wrappers (random actions), and
+    seconds of one danger-field call on its last state (one per control step)."""
     env = make_agent_env(env_id, DECISION_PERIOD)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -72,8 +74,15 @@ def decision_time(env_id: str, decisions: int = 500) -> float:
         if any(env.step(env.action_space.sample())[2:4]):
             env.reset()
     elapsed = (time.perf_counter() - start) / decisions
+    base = env.unwrapped
+    q, qd = base.arm.state()
+    kin, points = base.robot_model.kinematics(q), base._points[0]
+    start = time.perf_counter()
+    for _ in range(decisions):
+        danger_field(base.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, points)
+    field = (time.perf_counter() - start) / decisions
     env.close()
-    return elapsed
+    return elapsed, field
 
 
 def fps(make_env, n_envs: int, steps: int, repeat: int) -> float:
@@ -120,8 +129,9 @@ def main() -> None:
             budget = 1.0 / (1.5 * panda) - 1.0 / noop  # one process: SB3's time plus the env's
             print(f"time per decision left to an env at 1.5x PandaReach-v3 (1 env): {budget * 1e6:.0f} us")
     for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
-        print(f"{env_id.split('/')[-1]:22s} env only: {decision_time(env_id) * 1e6:7.0f} us per decision "
-              f"({DECISION_PERIOD} control steps)")
+        decision, field = decision_time(env_id)
+        print(f"{env_id.split('/')[-1]:22s} env only: {decision * 1e6:7.0f} us per decision ({DECISION_PERIOD} "
+              f"control steps of {decision / DECISION_PERIOD * 1e6:.0f} us; the danger field {field * 1e6:.0f} us of each)")
 
 
 if __name__ == "__main__":
