@@ -26,6 +26,13 @@ def non_negative(name: str, value) -> float:
     return real(name, value, strict=False)
 
 
+def boolean(name: str, value) -> bool:
+    """``value`` itself; ValueError naming ``name`` unless it is True or False."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {value!r}")
+    return value
+
+
 def integer(name: str, value, low: int) -> int:
     """``value`` as an int; ValueError naming ``name`` unless an integer (not a bool) >= ``low``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < low:

@@ -21,6 +21,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from dfgym._checks import boolean
+
 RANDOM = "random"
 SB3_ALGOS = ("a2c", "ppo", "sac", "td3")
 """Stable-Baselines3 algorithms whose .zip files ``PATH.zip:ALGO`` loads."""
@@ -76,9 +78,7 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
     try:
         run = json.loads((directory / "run.json").read_text())
         algo, env_id, period = run["algo"], run["env_id"], int(run["decision_period"])
-        goal_offset = run.get("goal_offset", False)  # absent in runs older than the option
-        if not isinstance(goal_offset, bool):
-            raise TypeError(f"goal_offset must be true or false, got {goal_offset!r}")
+        goal_offset = boolean("goal_offset", run.get("goal_offset", False))  # absent in older runs
         sb3 = _SB3_CLASS[algo]
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise ValueError(f"--policy {spec!r}: {directory / 'run.json'} is not a valid dfgym train record ({type(error).__name__}: {error})") from None

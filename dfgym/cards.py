@@ -38,8 +38,11 @@ CURVE_BINS = 40
 
 
 def _binned(episodes: dict[str, np.ndarray], total_steps: int, bins: int) -> list[tuple[float, int, dict]]:
-    """(end of span, episodes in it, their mean return/success/cost) per equal span of steps."""
-    edges = np.linspace(0, total_steps, bins + 1)
+    """(end of span, episodes in it, their mean return/success/cost) per equal span of steps.
+
+    The spans cover ``total_steps`` and the steps SB3 ran past it to finish its last rollout."""
+    end = max(total_steps, episodes["steps"][-1]) if len(episodes["steps"]) else total_steps
+    edges = np.linspace(0, end, bins + 1)
     rows = []
     for low, high in zip(edges[:-1], edges[1:]):
         inside = (episodes["steps"] > low) & (episodes["steps"] <= high)

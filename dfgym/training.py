@@ -38,7 +38,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
-from dfgym._checks import integer, non_negative
+from dfgym._checks import boolean, integer, non_negative
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
@@ -89,9 +89,12 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         raise ValueError(f"config {path} has no [{'] and ['.join(tables)}] table for --algo {algo}")
     hyper = {k: v for t in tables for k, v in config[t].items()}
     lagrangian = {k: hyper.pop(k) for k in _LAGRANGIAN_KEYS if k in hyper}
-    goal_offset = hyper.pop("goal_offset", False)
-    if not isinstance(goal_offset, bool):
-        raise ValueError(f"config {path}: goal_offset must be true or false, got {goal_offset!r}")
+    if "goal_offset" in config:
+        raise ValueError(f"config {path}: goal_offset belongs in an algorithm table ([ppo], [sac], [ppo-lag])")
+    try:
+        goal_offset = boolean("goal_offset", hyper.pop("goal_offset", False))
+    except ValueError as error:
+        raise ValueError(f"config {path}: {error}") from None
     if algo == "ppo-lag" and "cost_limit" not in lagrangian:
         raise ValueError(f"config {path}: [ppo-lag] needs a cost_limit")
     try:

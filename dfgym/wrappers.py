@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
-from dfgym._checks import integer, non_negative
+from dfgym._checks import boolean, integer, non_negative
 
 
 class SafetyStep(gym.Wrapper):
@@ -105,8 +105,11 @@ class AgentObservation(gym.ObservationWrapper):
         self._keys = tuple(space.spaces)
         self._model = env.unwrapped.robot_model
         self._speed = np.asarray(self._model.qd_max, dtype=np.float64)
-        self.goal_offset = bool(goal_offset)
-        goal_size = space["goal"].shape[0]
+        self.goal_offset = boolean("goal_offset", goal_offset)
+        goal_size = space["goal"].shape[0] if "goal" in space.spaces and len(space["goal"].shape) == 1 else None
+        if self.goal_offset and goal_size not in (2, 3, 7):
+            raise ValueError(f"goal_offset needs a 'goal' observation of size 2 (x, y), 3 (x, y, z) or 7 "
+                             f"(position and quaternion), got {space.spaces.get('goal')}")
         self._position_size = min(goal_size, 3) if self.goal_offset else 0
         self._pose_goal = self.goal_offset and goal_size == 7
         size = sum(int(np.prod(space[key].shape)) for key in self._keys) + self._position_size + 3 * self._pose_goal

@@ -191,6 +191,9 @@ def test_recipe_errors(tmp_path):
     bad.write_text('decision_period = 10\neval_episodes = 1\n[ppo]\ngoal_offset = "yes"\n')
     with pytest.raises(ValueError, match="goal_offset"):
         load_recipe(PLANAR, "ppo", bad)
+    bad.write_text('decision_period = 10\neval_episodes = 1\ngoal_offset = true\n[ppo]\n')
+    with pytest.raises(ValueError, match="goal_offset belongs in an algorithm table"):
+        load_recipe(PLANAR, "ppo", bad)
 
 
 def test_goal_offset_is_a_recipe_key_not_an_sb3_argument():
@@ -292,3 +295,18 @@ def test_corrupt_run_directory_is_rejected(tmp_path):
                                                    "goal_offset": "yes"}))
     with pytest.raises(ValueError, match="goal_offset"):
         agents.parse_policy(str(tmp_path))
+
+
+def test_run_directory_without_goal_offset_key_loads_without_it(tmp_path):
+    (tmp_path / "run.json").write_text(json.dumps({"algo": "ppo", "env_id": PLANAR, "decision_period": 10}))
+    (tmp_path / "model.zip").write_bytes(b"")
+    spec = agents.parse_policy(str(tmp_path))
+    assert spec.agent_observation and spec.goal_offset is False
+
+
+def test_goal_offset_needs_a_goal_of_a_known_size():
+    env = gym.make(PLANAR)
+    with pytest.raises(ValueError, match="goal_offset"):
+        AgentObservation(gym.wrappers.FilterObservation(env, ["q", "qd"]), goal_offset=True)
+    with pytest.raises(ValueError, match="goal_offset"):
+        AgentObservation(env, goal_offset=1)
