@@ -12,7 +12,10 @@ benchmark-only dependency (``pip install panda-gym``); without it only the dfgym
 
 Two more rows bound what any env can reach: ``no-op env``, the same PPO on an env whose step
 does nothing (PlanarReach-v0's agent spaces; SB3's own cost per step), and, per dfgym env, its
-``env only`` time per decision (random actions, no learning).
+``env only`` time per decision (random actions, no learning) with the time of one danger-field
+call on the last state reached (its cost varies with the configuration; on these small
+problems it is mostly the fixed cost of the NumPy calls). Agents see what their shipped PPO
+recipe gives them (the goal offset on PlanarReach-v0).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import dfgym  # noqa: F401  (registers the envs)
 from dfgym.danger_field import danger_field
-from dfgym.training import make_agent_env
+from dfgym.training import load_recipe, make_agent_env
 
 PPO_SETUP = dict(n_steps=1024, batch_size=256, n_epochs=10, policy_kwargs={"net_arch": [64, 64]})
 DECISION_PERIOD = 10  # 40 ms, PandaReach-v3's control period
@@ -43,11 +46,16 @@ def panda_env() -> gym.Env:
     return gym.wrappers.FlattenObservation(gym.make("PandaReach-v3"))
 
 
+def agent_env(env_id: str) -> gym.Env:
+    """``env_id`` in the wrappers of ``dfgym train``, with its PPO recipe's goal offset."""
+    return make_agent_env(env_id, DECISION_PERIOD, goal_offset=load_recipe(env_id, "ppo").goal_offset)
+
+
 class NoOpEnv(gym.Env):
     """PlanarReach-v0's agent observation and action spaces; a step costs nothing; 1,500 steps."""
 
     def __init__(self) -> None:
-        template = make_agent_env("dfgym/PlanarReach-v0", DECISION_PERIOD)
+        template = agent_env("dfgym/PlanarReach-v0")
         self.observation_space, self.action_space = template.observation_space, template.action_space
         template.close()
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float32)
@@ -66,7 +74,7 @@ class NoOpEnv(gym.Env):
 def decision_time(env_id: str, decisions: int = 500) -> tuple[float, float]:
     """Seconds per agent decision of ``env_id`` in the training wrappers (random actions), and
     seconds of one danger-field call on its last state (one per control step)."""
-    env = make_agent_env(env_id, DECISION_PERIOD)
+    env = agent_env(env_id)
     env.reset(seed=0)
     env.action_space.seed(0)
     start = time.perf_counter()
@@ -122,7 +130,7 @@ def main() -> None:
         ratio = f"   {noop / panda:.2f}x PandaReach-v3: the ceiling of any env" if panda else ""
         print(f"{'no-op env':22s} {n_envs} env(s): {noop:7.0f} fps{ratio}")
         for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
-            rate = fps(functools.partial(make_agent_env, env_id, DECISION_PERIOD), n_envs, args.steps, args.repeat)
+            rate = fps(functools.partial(agent_env, env_id), n_envs, args.steps, args.repeat)
             ratio = f"   {rate / panda:.2f}x PandaReach-v3 (target 1.5x)" if panda else ""
             print(f"{env_id.split('/')[-1]:22s} {n_envs} env(s): {rate:7.0f} fps{ratio}")
         if panda is not None and n_envs == 1:
