@@ -40,9 +40,10 @@ CURVE_BINS = 40
 def _binned(episodes: dict[str, np.ndarray], total_steps: int, bins: int) -> list[tuple[float, int, dict]]:
     """(end of span, episodes in it, their mean return/success/cost) per equal span of steps.
 
-    The spans cover ``total_steps`` and the steps SB3 ran past it to finish its last rollout."""
-    end = max(total_steps, episodes["steps"][-1]) if len(episodes["steps"]) else total_steps
-    edges = np.linspace(0, end, bins + 1)
+    The last span also takes the steps SB3 ran past ``total_steps`` to finish its last rollout."""
+    edges = np.linspace(0, total_steps, bins + 1)
+    if len(episodes["steps"]):
+        edges[-1] = max(total_steps, episodes["steps"][-1])
     rows = []
     for low, high in zip(edges[:-1], edges[1:]):
         inside = (episodes["steps"] > low) & (episodes["steps"] <= high)
