@@ -50,6 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dfgym._checks import real
+
 NODES = 10
 """Gauss-Legendre nodes per sub-interval (four sub-intervals per link and point)."""
 
@@ -83,15 +85,7 @@ class DangerFieldParams:
             ("lambda2", 2.0, False),
             ("lambda3", 1.0, False),
         ):
-            value = getattr(self, name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name} must be a real number, got {value!r}") from None
-            if not np.isfinite(value) or value < low or (strict and value == low):
-                bound = f"> {low:g}" if strict else f">= {low:g}"
-                raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, real(name, getattr(self, name), low, strict))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from dfgym._checks import integer
 from dfgym.agents import PolicySpec, make_agent
 from dfgym.metrics import METRIC_NAMES, TIMING_NAMES, Interval, episode_metrics, mean_interval
 from dfgym.recorder import EpisodeRecorder
@@ -102,8 +103,7 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
 
 def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True) -> list[EpisodeResult]:
     """Run ``tasks`` (in ``jobs`` processes if > 1); results in task order."""
-    if int(jobs) != jobs or jobs < 1:
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    jobs = integer("jobs", jobs, 1)
     bar = tqdm(total=len(tasks), desc="episodes", unit="ep", disable=not progress)
     results: list[EpisodeResult | None] = [None] * len(tasks)
     try:

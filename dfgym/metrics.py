@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dfgym._checks import integer, positive
 from dfgym.iso15066 import (REGIONS, TRANSIENT_NOT_PERMITTED, SeparationParams,
                             max_relative_speed, protective_separation)
 
@@ -25,12 +26,6 @@ def _array(name: str, values, ndim: int = 1) -> np.ndarray:
     return x
 
 
-def _dt(dt: float) -> float:
-    if not (math.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
-    return float(dt)
-
-
 # ----------------------------------------------------------------------------------- task
 def success(is_success: Sequence[bool]) -> bool:
     """Whether the task succeeded at any step."""
@@ -40,7 +35,7 @@ def success(is_success: Sequence[bool]) -> bool:
 def time_to_goal(is_success: Sequence[bool], dt: float) -> float:
     """Time (s) of the first successful step (step i ends at (i + 1) dt); NaN if none."""
     hits = np.flatnonzero(np.asarray(is_success, dtype=bool))
-    return float((hits[0] + 1) * _dt(dt)) if hits.size else math.nan
+    return float((hits[0] + 1) * positive("dt", dt)) if hits.size else math.nan
 
 
 def final_error(task_error: Sequence[float]) -> float:
@@ -79,7 +74,7 @@ def peak(values: Sequence[float]) -> float:
 
 def time_integral(values: Sequence[float], dt: float) -> float:
     """Rectangle-rule integral dt * sum(values) of a per-step series (as the env's cost)."""
-    return float(_dt(dt) * _array("values", values).sum())
+    return float(positive("dt", dt) * _array("values", values).sum())
 
 
 @dataclass(frozen=True)
@@ -136,7 +131,7 @@ def time_below_separation(distances: Sequence[float], robot_speeds: Sequence[flo
     v = _array("robot_speeds", robot_speeds)
     if d.shape != v.shape:
         raise ValueError(f"distances and robot_speeds must have the same shape, got {d.shape} and {v.shape}")
-    return float(_dt(dt) * np.count_nonzero(d < protective_separation(v, params)))
+    return float(positive("dt", dt) * np.count_nonzero(d < protective_separation(v, params)))
 
 
 # --------------------------------------------------------------------------------- theory
@@ -176,7 +171,7 @@ def passivity_slack(storage: Sequence[float], power: Sequence[float], dt: float,
     w = _array("power", power)
     if v.shape != w.shape or v.size < 1:
         raise ValueError(f"storage and power must be non-empty and of the same shape, got {v.shape} and {w.shape}")
-    dt = _dt(dt)
+    dt = positive("dt", dt)
     worst = 0.0
     for s in _goal_segments(v.size, new_goal):
         vs, ws = v[s], w[s]
@@ -209,9 +204,7 @@ _Z975 = 1.959964
 
 def t_quantile_975(df: int) -> float:
     """t_{0.975} of Student's t with df degrees of freedom (table; linear in 1/df between rows)."""
-    if int(df) != df or df < 1:
-        raise ValueError(f"df must be an integer >= 1, got {df!r}")
-    df = int(df)
+    df = integer("df", df, 1)
     if df in _T975:
         return _T975[df]
     rows = sorted(_T975) + [math.inf]

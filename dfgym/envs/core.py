@@ -139,6 +139,11 @@ class DangerFieldEnv(gym.Env):
         """After a step: (terminated, is_success). Reaching tasks end on success."""
         return reached, reached
 
+    def _set_goal(self, goal: np.ndarray) -> None:
+        """Make ``goal`` the current goal (subclasses also move their goal marker)."""
+        self.goal = goal
+        self._goal_changed = True
+
     def _apply_command(self, command: np.ndarray) -> None:
         """Send the physical command; called once per control step, before the substeps."""
         self.arm.apply_torque(command)
@@ -184,9 +189,10 @@ class DangerFieldEnv(gym.Env):
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
         error, reached = self._task_status(kin, qd)
-        terminated, success = self._task_transition(reached)  # may set a new goal
+        self._goal_changed = False
+        terminated, success = self._task_transition(reached)  # may set a new goal (_set_goal)
         reward = self.progress_weight * (self._previous_error - error) + self.success_bonus * float(success)
-        self._previous_error = self._task_status(kin, qd)[0]  # the error to the goal now set
+        self._previous_error = self._task_status(kin, qd)[0] if self._goal_changed else error
         self._needs_reset = terminated
         obs, info = self._observation(q, qd, kin, error, success, clipped)
         if self.render_mode == "human":
@@ -194,7 +200,7 @@ class DangerFieldEnv(gym.Env):
         return obs, reward, terminated, False, info
 
     goal: np.ndarray
-    """The current goal (subclasses set it)."""
+    """The current goal (subclasses set it through :meth:`_set_goal`)."""
     progress_weight = 10.0
     """Reward per metre of task-error decrease (the dense progress term)."""
     success_bonus = 10.0

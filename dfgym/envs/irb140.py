@@ -153,7 +153,7 @@ class IRB140Env(DangerFieldEnv, EzPickle):
                 return q0, np.array([x, y, z, *rotation_quaternion(kin.ee_rotation)])
 
     def _set_goal(self, goal: np.ndarray) -> None:
-        self.goal = goal
+        super()._set_goal(goal)
         p.resetBasePositionAndOrientation(self._goal_marker, goal[:3], (0, 0, 0, 1),
                                           physicsClientId=self._cid)
 

@@ -79,7 +79,7 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
         rng = self.np_random
         episode = self.scenario.perturbed(rng) if self.perturb else self.scenario
         q0 = np.array(episode.start_q, dtype=np.float64)
-        self.goal = np.array(episode.goal, dtype=np.float64)
+        self._set_goal(np.array(episode.goal, dtype=np.float64))
         if self.moving:
             m = len(self._centres)
             direction = rng.normal(size=(2, m, 3)) * [1.0, 1.0, 0.0]
@@ -87,9 +87,11 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
             self._amplitude = MOVING_AMPLITUDE / 4 * rng.uniform(0.5, 1.0, size=(2, m, 1)) * direction
             self._frequency = rng.uniform(0.5, 1.0, size=(2, m, 1)) * MOVING_SPEED / MOVING_AMPLITUDE
             self._phase = rng.uniform(0, 2 * np.pi, size=(2, m, 1))
-        p.resetBasePositionAndOrientation(self._goal_marker, (*self.goal, 0.0), (0, 0, 0, 1),
-                                          physicsClientId=self._cid)
         return q0
+
+    def _set_goal(self, goal: np.ndarray) -> None:
+        super()._set_goal(goal)
+        p.resetBasePositionAndOrientation(self._goal_marker, (*goal, 0.0), (0, 0, 0, 1), physicsClientId=self._cid)
 
     def _scene_points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if not self.moving:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dfgym._checks import positive
+from dfgym._checks import integer, positive
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import attractive
@@ -95,8 +95,7 @@ def firas_descent(
                              for name, value in (("gamma", gamma), ("k_p", k_p), ("k_o", k_o), ("zeta", zeta)))
     positive("sdf_threshold", sdf_threshold)
     positive("step", step)
-    if int(iterations) != iterations or iterations < 0:
-        raise ValueError(f"iterations must be a non-negative integer, got {iterations!r}")
+    iterations = integer("iterations", iterations, 0)
 
     def evaluate(q):
         kin = robot.kinematics(q)
@@ -107,7 +106,7 @@ def firas_descent(
     value, grad, error = evaluate(q)
     path = [q.copy()]
     h = step
-    for _ in range(int(iterations)):
+    for _ in range(iterations):
         if np.linalg.norm(grad) < gradient_tol:
             break
         trial = np.clip(q - h * grad, robot.q_lower, robot.q_upper)
