@@ -35,6 +35,7 @@ def boolean(name: str, value) -> bool:
 
 def integer(name: str, value, low: int) -> int:
     """``value`` as an int; ValueError naming ``name`` unless an integer (not a bool) >= ``low``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < low:
+    if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            or value != int(value) or value < low):
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     return int(value)
