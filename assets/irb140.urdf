@@ -19,12 +19,20 @@
   at least a factor two for acceleration: 250, 350, 150, 30, 30, 20.
 
   Masses: one community model (REFERENCE.md), total 98 kg. Inertias: each link is one solid
-  primitive of that mass, named in the comment above the link; the same primitive is its
-  visual and collision shape. Diagonal inertia about the primitive's centre, link axes:
+  primitive of that mass, named in the comment above the link, which is also its visual
+  shape. Diagonal inertia about the primitive's centre, link axes:
     cylinder (radius r, length h): m r^2 / 2 about its axis, m (3 r^2 + h^2) / 12 across;
     box (sx, sy, sz): ixx = m (sy^2 + sz^2) / 12, and so on.
   Load with URDF_USE_INERTIA_FROM_FILE in PyBullet (otherwise it recomputes the inertias
   from the collision shapes).
+
+  Collision shapes: one capsule per segment of the wire model (the danger field's segments:
+  joint_1 -> joint_2 -> joint_3 -> joint_4 -> joint_5 -> tool0), its axis exactly on the
+  segment, radii 0.12, 0.06, 0.08, 0.045, 0.035 m, so that the robot's surface is the wire
+  model widened by those radii and its distance to a capsule has a closed form
+  (dfgym.distances). The wrist capsule (joint_5 -> flange) is on link6, the wrist sensor's
+  side: it lies on joint_6's axis, so its place does not depend on q6. base_link and link5
+  have none (link1's capsule covers the base, link6's the wrist).
 -->
 <robot name="abb_irb140">
   <!-- base_link: 26.36 kg; pedestal: solid cylinder r 0.15 m, length 0.15 m, axis z, centred at (0 0 0.075) in the link frame. -->
@@ -38,10 +46,6 @@
       <origin xyz="0 0 0.075" rpy="0 0 0"/>
       <geometry><cylinder radius="0.15" length="0.15"/></geometry>
     </visual>
-    <collision>
-      <origin xyz="0 0 0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.15" length="0.15"/></geometry>
-    </collision>
   </link>
 
   <joint name="joint_1" type="revolute">
@@ -64,8 +68,8 @@
       <geometry><cylinder radius="0.12" length="0.25"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 0.275" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.12" length="0.25"/></geometry>
+      <origin xyz="0.035 0 0.176" rpy="0 0.19630266411014352 0"/>
+      <geometry><capsule radius="0.12" length="0.35889274163738666"/></geometry>
     </collision>
   </link>
 
@@ -89,8 +93,8 @@
       <geometry><box size="0.1 0.08 0.46"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 -0.065 0.18" rpy="0 0 0"/>
-      <geometry><box size="0.1 0.08 0.46"/></geometry>
+      <origin xyz="0 -0.0325 0.18" rpy="0.17863100651394934 0 0"/>
+      <geometry><capsule radius="0.06" length="0.3658209944768069"/></geometry>
     </collision>
   </link>
 
@@ -114,8 +118,8 @@
       <geometry><box size="0.3 0.14 0.16"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0.05 0.065 0" rpy="0 0 0"/>
-      <geometry><box size="0.3 0.14 0.16"/></geometry>
+      <origin xyz="0.1195 0.0325 0" rpy="0 1.5707963267948966 0.2655438339718812"/>
+      <geometry><capsule radius="0.08" length="0.24768124676688785"/></geometry>
     </collision>
   </link>
 
@@ -139,8 +143,8 @@
       <geometry><cylinder radius="0.045" length="0.14"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0.07 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.045" length="0.14"/></geometry>
+      <origin xyz="0.0705 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><capsule radius="0.045" length="0.141"/></geometry>
     </collision>
   </link>
 
@@ -163,10 +167,6 @@
       <origin xyz="0.0275 0 0" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.035" length="0.055"/></geometry>
     </visual>
-    <collision>
-      <origin xyz="0.0275 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.035" length="0.055"/></geometry>
-    </collision>
   </link>
 
   <joint name="joint_6" type="revolute">
@@ -189,8 +189,8 @@
       <geometry><cylinder radius="0.03" length="0.01"/></geometry>
     </visual>
     <collision>
-      <origin xyz="-0.005 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.03" length="0.01"/></geometry>
+      <origin xyz="-0.0325 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><capsule radius="0.035" length="0.065"/></geometry>
     </collision>
   </link>
 

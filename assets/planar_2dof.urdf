@@ -16,8 +16,9 @@
     B11 = 5/3 + cos q2,  B12 = 1/3 + 0.5 cos q2,  B22 = 1/3
   (eq 16 as printed has B11 = 1/6 + 1.5 cos q2, a typo: see DESIGN.md, "Known traps").
 
-  Geometry: visual and collision shapes are 1 m x 4 cm x 4 cm boxes along each rod (for
-  contacts in PyBullet only); they do not define the inertia (load with
+  Geometry: visual shapes are 1 m x 4 cm x 4 cm boxes along each rod; collision shapes are
+  capsules of radius 2 cm whose axes are the rods (the wire model of the danger field), so
+  that distances have a closed form (dfgym.distances). Neither defines the inertia (load with
   URDF_USE_INERTIA_FROM_FILE). The base and tool links are massless, with explicit zero
   inertial blocks (without one PyBullet gives a link 1 kg), and have no geometry.
 
@@ -54,8 +55,8 @@
       <geometry><box size="1.0 0.04 0.04"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0.5 0 0" rpy="0 0 0"/>
-      <geometry><box size="1.0 0.04 0.04"/></geometry>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><capsule radius="0.02" length="1.0"/></geometry>
     </collision>
   </link>
 
@@ -78,8 +79,8 @@
       <geometry><box size="1.0 0.04 0.04"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0.5 0 0" rpy="0 0 0"/>
-      <geometry><box size="1.0 0.04 0.04"/></geometry>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><capsule radius="0.02" length="1.0"/></geometry>
     </collision>
   </link>
 

@@ -10,13 +10,16 @@ can hold its own. One RobotModel is not meant to be called from several threads 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from xml.etree import ElementTree
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from dfgym._assets import asset_path
+from dfgym._jit import njit
 
 ROBOT_NAMES = ("planar2dof", "irb140")
 
@@ -28,9 +31,6 @@ _ROBOTS = {
 
 # Segments shorter than this (m) are dropped from the wire model.
 _MIN_SEGMENT_LENGTH = 1e-9
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
 
 @dataclass(frozen=True, slots=True)
 class KinematicsResult:
@@ -52,7 +52,6 @@ class KinematicsResult:
     ee_rotation: np.ndarray
     ee_jacobian: np.ndarray
 
-
 def load_robot(name: str) -> RobotModel:
     """Return a new :class:`RobotModel` for ``name``, one of :data:`ROBOT_NAMES`."""
     if name not in _ROBOTS:
@@ -60,12 +59,10 @@ def load_robot(name: str) -> RobotModel:
     urdf, ee_frame = _ROBOTS[name]
     return RobotModel(name, asset_path(urdf), ee_frame)
 
-
 def _readonly(x: np.ndarray) -> np.ndarray:
     x = np.array(x, dtype=np.float64)
     x.flags.writeable = False
     return x
-
 
 class RobotModel:
     """A fixed-base serial arm with revolute joints, loaded from a URDF.
@@ -83,7 +80,12 @@ class RobotModel:
     def __init__(self, name: str, urdf_path: str | Path, ee_frame: str) -> None:
         self.name = name
         self.urdf_path = Path(urdf_path)
-        self.model = pin.buildModelFromUrdf(str(self.urdf_path))
+        urdf = ElementTree.parse(self.urdf_path).getroot()
+        capsules = _collision_capsules(urdf, self.urdf_path)
+        for link in urdf.iter("link"):  # Pinocchio's URDF parser knows no capsules; it needs none
+            for collision in link.findall("collision"):
+                link.remove(collision)
+        self.model = pin.buildModelFromXML(ElementTree.tostring(urdf, encoding="unicode"))
         self._data = self.model.createData()
         model = self.model
         n = model.nq
@@ -120,15 +122,42 @@ class RobotModel:
             for i in range(n)
             if np.linalg.norm(points[i + 1] - points[i]) > _MIN_SEGMENT_LENGTH
         ]
-        self._point_joints = kept
         self._point_views = [oMi[j].translation for j in kept] + [ee.translation]
+        # joint columns that move each point: a joint origin is moved by the joints before it,
+        # the end-effector frame by all of them (a serial chain)
+        self._point_columns = np.array([j - 1 for j in kept] + [n], dtype=np.int64)
+        self._joint_jacobians = data.J  # live view, (6, n), world frame, filled by computeJointJacobians
         self._ee_rotation_view = ee.rotation
         names = [model.names[j] for j in kept] + [ee_frame]
         self.segment_frames = tuple(zip(names[:-1], names[1:]))
         self.n_segments = len(kept)
+        self.link_radii = _readonly(self._match_capsules(capsules, np.array(self._point_views)))
         upper = np.triu_indices(n, 1)  # flat indices of the strict upper / lower triangles
         self._upper = np.ravel_multi_index(upper, (n, n))
         self._lower = np.ravel_multi_index(upper[::-1], (n, n))
+
+    def _match_capsules(self, capsules, points: np.ndarray) -> np.ndarray:
+        """Radius of each wire-model segment, from the collision capsule that lies on it (at
+        q = 0, ``points`` the wire model's points); ValueError if a segment has none."""
+        model, data = self.model, self._data
+        radii = np.full(self.n_segments, np.nan)
+        for link, (ends, radius) in capsules.items():
+            if not model.existFrame(link):
+                raise ValueError(f"{self.urdf_path}: collision capsule on unknown link {link!r}")
+            frame = model.frames[model.getFrameId(link)]
+            placement = data.oMi[frame.parentJoint] * frame.placement
+            world = np.array([placement.act(end) for end in ends])
+            for i in range(self.n_segments):
+                segment = points[i : i + 2]
+                if min(np.abs(world - segment).max(), np.abs(world[::-1] - segment).max()) < 1e-9:
+                    radii[i] = radius
+                    break
+            else:
+                raise ValueError(f"{self.urdf_path}: the capsule of link {link!r} lies on no wire-model segment")
+        if np.isnan(radii).any():
+            missing = [self.segment_frames[i] for i in np.flatnonzero(np.isnan(radii))]
+            raise ValueError(f"{self.urdf_path}: no collision capsule on the wire-model segments {missing}")
+        return radii
 
     def __repr__(self) -> str:
         return f"RobotModel({self.name!r}, nq={self.nq}, segments={self.n_segments})"
@@ -141,22 +170,19 @@ class RobotModel:
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.nq,):
             raise ValueError(f"{arg} must have shape ({self.nq},), got shape {x.shape}")
-        if not np.isfinite(x).all():
+        if not math.isfinite(x @ x) and not np.isfinite(x).all():  # the dot product is faster
             raise ValueError(f"{arg} must be finite, got {x}")
         return x
 
     def kinematics(self, q: np.ndarray) -> KinematicsResult:
         """Wire model, its Jacobians and the end-effector pose and Jacobian, in one pass."""
         q = self._check(q, "q")
-        model, data = self.model, self._data
-        pin.computeJointJacobians(model, data, q)  # also runs forward kinematics
-        pin.updateFramePlacement(model, data, self._ee_id)
+        pin.computeJointJacobians(self.model, self._data, q)  # also runs forward kinematics
+        pin.updateFramePlacement(self.model, self._data, self._ee_id)
         points = np.array(self._point_views)
-        ee_jacobian = pin.getFrameJacobian(model, data, self._ee_id, _LWA)
-        jp = np.array(
-            [pin.getJointJacobian(model, data, j, _LWA) for j in self._point_joints]
-            + [ee_jacobian]
-        )[:, :3]
+        jp = np.empty((len(points), 3, self.nq))
+        ee_jacobian = np.empty((6, self.nq))
+        _point_jacobians(np.ascontiguousarray(self._joint_jacobians), points, self._point_columns, jp, ee_jacobian)
         points.flags.writeable = False
         jp.flags.writeable = False
         return KinematicsResult(
@@ -206,3 +232,39 @@ class RobotModel:
         """Gravity torques g(q) of eq 8, (n,)."""
         q = self._check(q, "q")
         return pin.computeGeneralizedGravity(self.model, self._data, q).copy()
+
+@njit
+def _point_jacobians(joint_jacobians, points, columns, jp, ee_jacobian) -> None:
+    """Positional Jacobians (k, 3, n) of world points from Pinocchio's world-frame joint
+    Jacobians (6, n): column i of point k is v_i + w_i x p_k for its first ``columns[k]``
+    joints, 0 after them; ``ee_jacobian`` (6, n) gets the last point's rows and the angular ones."""
+    jp[:] = 0.0
+    for k in range(points.shape[0]):
+        px, py, pz = points[k, 0], points[k, 1], points[k, 2]
+        for i in range(columns[k]):
+            wx, wy, wz = joint_jacobians[3, i], joint_jacobians[4, i], joint_jacobians[5, i]
+            jp[k, 0, i] = joint_jacobians[0, i] + wy * pz - wz * py
+            jp[k, 1, i] = joint_jacobians[1, i] + wz * px - wx * pz
+            jp[k, 2, i] = joint_jacobians[2, i] + wx * py - wy * px
+    ee_jacobian[:3] = jp[points.shape[0] - 1]
+    ee_jacobian[3:] = joint_jacobians[3:]
+
+
+def _collision_capsules(urdf: ElementTree.Element, path: Path) -> dict[str, tuple[np.ndarray, float]]:
+    """Link name -> (the two cap centres (2, 3) in the link frame, radius) of every collision
+    capsule in a URDF (a capsule lies along its origin's z axis; ``length`` excludes the caps).
+    ValueError for a collision shape other than a capsule or a link with two."""
+    capsules = {}
+    for link in urdf.iter("link"):
+        name = link.get("name")
+        for collision in link.findall("collision"):
+            shape = collision.find("geometry/capsule")
+            if shape is None or name in capsules:
+                raise ValueError(f"{path}: link {name!r}: the danger-field robots need one capsule "
+                                 "per link as collision shape")
+            origin = collision.find("origin")
+            xyz = np.array(origin.get("xyz", "0 0 0").split(), dtype=np.float64) if origin is not None else np.zeros(3)
+            rpy = np.array(origin.get("rpy", "0 0 0").split(), dtype=np.float64) if origin is not None else np.zeros(3)
+            axis = pin.rpy.rpyToMatrix(*rpy)[:, 2] * (0.5 * float(shape.get("length")))
+            capsules[name] = (np.array([xyz - axis, xyz + axis]), float(shape.get("radius")))
+    return capsules

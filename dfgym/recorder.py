@@ -6,9 +6,8 @@ from PyBullet through ``env.unwrapped`` (read-only queries, no state change):
 - T_ext for inequality (13). Torque-controlled arms: sum over contact points on the arm of
   J_p(q)^T f (PyBullet's point Jacobian, f the normal plus friction force on the robot).
   Position-controlled arms (Remark 4): J^T h_ext with the wrist wrench of the observation.
-- Human envs: the robot-human separation beyond the env's 1 m cap (up to
-  :data:`SEPARATION_CAP`; only at states where S_p exceeds the cap, since elsewhere the capped
-  value decides d < S_p the same way), the robot's speed (fastest wire-model point; the speed is affine
+- Human envs: the robot-human separation without the env's 1 m cap
+  (``env.unwrapped.surface_distance``, the same closed-form capsule distance), the robot's speed (fastest wire-model point; the speed is affine
   along a segment, so the fastest point is an endpoint), and every contact point on a human
   body with its ISO/TS 15066 region and relative speed. The relative speed is
   |v_robot(p) - v_human(p)| at the contact point p, the larger of the values with the robot
@@ -21,12 +20,9 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-from dfgym.envs.core import DISTANCE_CAP
-from dfgym.iso15066 import SeparationParams, protective_separation, robot_effective_mass
+from dfgym.iso15066 import robot_effective_mass
 from dfgym.metrics import EpisodeRecord
 
-SEPARATION_CAP = 5.0
-"""Robot-human separation is measured up to this distance (m) when the env's value is capped."""
 PAYLOAD = 0.0
 """Payload m_L (kg) in the robot's effective mass: the dfgym arms carry none."""
 
@@ -39,9 +35,8 @@ def moving_mass(robot_model) -> float:
 class EpisodeRecorder:
     """Collects one episode: call :meth:`reset` with the reset observation, :meth:`step` after each step."""
 
-    def __init__(self, env, storage, separation: SeparationParams = SeparationParams()) -> None:
+    def __init__(self, env, storage) -> None:
         self._env = env.unwrapped
-        self._separation = separation  # S_p constants, to know when the capped distance suffices
         self._storage = storage  # obs -> V of eq 10
         self._model = self._env.robot_model
         self._torque = self._env.control_mode == "torque"
@@ -126,7 +121,7 @@ class EpisodeRecorder:
         if self._human is not None:
             speed = float(np.linalg.norm(np.concatenate([kin.ja @ qd, kin.jb @ qd]), axis=1).max())
             st["robot_speed"].append(speed)
-            st["human_distance"].append(self._human_distance(float(info["min_distance"]), speed))
+            st["human_distance"].append(self._env.surface_distance)
 
     def _contact_torque(self, q: np.ndarray) -> np.ndarray:
         """sum_contacts J_p^T f on the arm (model joint order)."""
@@ -152,12 +147,6 @@ class EpisodeRecorder:
         return torque
 
     # ---------------------------------------------------------------------- human
-    def _human_distance(self, env_distance: float, robot_speed: float) -> float:
-        """The env's capped distance, measured further only where S_p exceeds the cap."""
-        if env_distance < DISTANCE_CAP or protective_separation(robot_speed, self._separation) <= DISTANCE_CAP:
-            return env_distance
-        return self._env.world.min_distance(self._body, self._human_ids, SEPARATION_CAP)
-
     def _link_states(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         states = p.getLinkStates(self._body, self._links, computeLinkVelocity=1, physicsClientId=self._cid)
         return {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}

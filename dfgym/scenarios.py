@@ -1,7 +1,7 @@
 """Scenarios of the planar case study (paper section 4, Fig. 2b and Fig. 3).
 
 A :class:`PlanarScenario` is a start configuration, an end-effector goal and a set of vertical
-cylinders (the physical obstacles; their centres are the danger-field points) for the planar
+posts (the physical obstacles; their centres are the danger-field points) for the planar
 2-DOF arm of eq 16 (two 1 m links, base at the origin, links 4 cm wide). :data:`NOMINAL_PLANAR`
 is arranged so that steepest descent on the FIRAS potential of eq 17 stops in a local minimum
 between start and goal while the passivity controller of eq 9 reaches the goal; the evidence
@@ -15,10 +15,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from dfgym.distances import capsules_distance
+
 LINK_LENGTH = 1.0
 """Length of each link of the planar arm (m)."""
 LINK_HALF_WIDTH = 0.02
-"""Half the width of the links' 4 cm collision boxes (m): arm surface = wire model - this."""
+"""Radius of the links' collision capsules (m), as in ``assets/planar_2dof.urdf``."""
 Q_LIMITS = ((-math.pi, math.pi), (-2.9, 2.9))
 """Joint limits of the planar arm (rad), as in ``assets/planar_2dof.urdf``."""
 BASE_CLEARANCE = 0.15
@@ -36,20 +38,19 @@ FIRAS_SDF_THRESHOLD = 5.0
 def link_surface_distance(q, obstacles) -> float:
     """Smallest distance (m) between the arm's surface at ``q`` and the obstacles' surfaces.
 
-    Arm surface: the wire-model segments widened by :data:`LINK_HALF_WIDTH`; obstacle surface:
-    the cylinder of the given radius. Negative values are penetration depths.
+    Arm surface: the wire-model segments widened by :data:`LINK_HALF_WIDTH` (the URDF's
+    capsules); obstacle surface: the post of the given radius (its axis is vertical, so in the
+    arm's plane it is a circle). Negative values are penetration depths. The same closed form
+    as the env's ``info["min_distance"]`` (:mod:`dfgym.distances`).
     """
     q = np.asarray(q, dtype=np.float64)
     obstacles = np.asarray(obstacles, dtype=np.float64).reshape(-1, 3)
-    elbow = LINK_LENGTH * np.array([math.cos(q[0]), math.sin(q[0])])
-    tip = elbow + LINK_LENGTH * np.array([math.cos(q[0] + q[1]), math.sin(q[0] + q[1])])
-    a, b = np.array([[0.0, 0.0], elbow]), np.array([elbow, tip])
-    centres, radii = obstacles[:, :2], obstacles[:, 2]
-    u = b - a                                                    # (2 links, 2)
-    d0 = centres[:, None, :] - a                                 # (m, 2 links, 2)
-    s = np.clip((d0 * u).sum(-1) / (u * u).sum(-1), 0.0, 1.0)
-    dist = np.linalg.norm(d0 - s[..., None] * u, axis=-1)
-    return float((dist - LINK_HALF_WIDTH - radii[:, None]).min())
+    elbow = (LINK_LENGTH * math.cos(q[0]), LINK_LENGTH * math.sin(q[0]), 0.0)
+    tip = (elbow[0] + LINK_LENGTH * math.cos(q[0] + q[1]), elbow[1] + LINK_LENGTH * math.sin(q[0] + q[1]), 0.0)
+    a, b = np.array([(0.0, 0.0, 0.0), elbow]), np.array([elbow, tip])
+    centres = np.zeros((len(obstacles), 2, 3))
+    centres[:, :, :2] = obstacles[:, None, :2]
+    return float(capsules_distance(a, b, np.full(2, LINK_HALF_WIDTH), centres, obstacles[:, 2].copy()))
 
 
 @dataclass(frozen=True)

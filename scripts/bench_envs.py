@@ -1,11 +1,14 @@
-"""Env steps/s and simulated seconds per wall-second of every dfgym id, against raw PyBullet.
+"""Real-time factor of every dfgym id against panda-gym's PandaReach-v3 and raw PyBullet.
 
-    python scripts/bench_envs.py [--steps 2000] [--repeat 3]
+    python scripts/bench_envs.py [--steps 3000] [--repeat 3]
 
-Random actions, one core. Next to each env, the raw ``stepSimulation`` rate of the same world
-(the env's own PyBullet client, same bodies) measured in the same run, and the ratio of one
-env.step to the raw physics it drives (``substeps`` stepSimulation calls). Targets (issue 3):
-IRB140Cycle-v0 >= 30x real time, PlanarReach-v0 >= 100x, env.step <= 3x its raw physics.
+Random actions (seeded), one core, no wrappers (the env's own cost). Per env: env steps/s,
+the real-time factor (simulated seconds per wall second), its ratio to PandaReach-v3's
+real-time factor measured in the same run (targets, issue 12: IRB140Cycle-v0 >= 1.0x,
+PlanarReach-v0 >= 2.0x), and the ratio of one env.step to the raw ``stepSimulation`` calls it
+drives (the env's own client and bodies). panda-gym is a benchmark-only install
+(``pip install panda-gym``); without it the PandaReach column stays empty. Then the time of
+each part of one step (``--parts``), measured by calling the env's own pieces on its last state.
 """
 
 from __future__ import annotations
@@ -20,29 +23,79 @@ import dfgym
 from _timing import median_seconds
 
 
+def step_rate(env: gym.Env, steps: int, repeat: int) -> float:
+    """Median wall seconds per env.step under seeded uniform random actions."""
+    env.reset(seed=0)
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(steps, *env.action_space.shape)).astype(np.float32)
+
+    def run() -> None:
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+
+    return median_seconds(run, 1, repeat) / steps
+
+
+def panda_rtf(steps: int, repeat: int) -> float | None:
+    try:
+        import panda_gym  # noqa: F401  (registers PandaReach-v3)
+    except ImportError:
+        return None
+    env = gym.make("PandaReach-v3").unwrapped
+    seconds = step_rate(env, steps // 4, repeat)
+    dt = env.sim.timestep * env.sim.n_substeps
+    env.close()
+    return dt / seconds
+
+
+def parts(env) -> dict[str, float]:
+    """Seconds of the pieces of one step, each called on the env's current state."""
+    u = env
+    cid = u.world.id
+    q, qd = u.arm.state()
+    kin = u.robot_model.kinematics(q)
+    points = u._points[0]
+    action = np.zeros(u.action_space.shape, dtype=np.float32)
+    from dfgym.danger_field import danger_field
+
+    pieces = {
+        "stepSimulation": lambda: p.stepSimulation(physicsClientId=cid),
+        "scene points": lambda: u._scene_points(u.time),
+        "arm.state": u.arm.state,
+        "kinematics": lambda: u.robot_model.kinematics(q),
+        "danger_field": lambda: danger_field(u.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, points),
+        "getContactPoints": lambda: p.getContactPoints(bodyA=u.arm.body, physicsClientId=cid),
+        "surface distance": lambda: u._surface_distance(kin),
+        "apply command": lambda: u._apply_command(action * u.action_scale),
+    }
+    return {name: median_seconds(f, 2000, 3) for name, f in pieces.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=2000, help="env steps per timing")
+    parser.add_argument("--steps", type=int, default=3000, help="env steps per timing")
     parser.add_argument("--repeat", type=int, default=3, help="timings (the median is shown)")
+    parser.add_argument("--parts", action="store_true", help="also time the parts of a step")
     args = parser.parse_args()
-    print(f"{'env':22s} {'steps/s':>9s} {'x real time':>12s} {'raw physics steps/s':>20s} {'step / raw physics':>19s}")
+    panda = panda_rtf(args.steps, args.repeat)
+    if panda is not None:
+        print(f"PandaReach-v3: {panda:.1f}x real time (baseline of the 'vs Panda' column)")
+    print(f"{'env':18s} {'steps/s':>8s} {'x real time':>12s} {'vs Panda':>9s} {'step us':>8s} "
+          f"{'raw physics us':>15s} {'step / physics':>15s}")
     for env_id in dfgym.ENV_IDS:
-        env = gym.make(env_id).unwrapped  # no wrappers: the env's own cost
-        env.reset(seed=0)
-        actions = np.random.default_rng(0).uniform(-1, 1, size=(args.steps, *env.action_space.shape))
-
-        def run() -> None:
-            for action in actions:
-                if env.step(action)[2]:
-                    env.reset()
-
-        step = median_seconds(run, 1, args.repeat) / args.steps
+        env = gym.make(env_id).unwrapped
+        seconds = step_rate(env, args.steps, args.repeat)
         cid = env.world.id
-        raw = median_seconds(lambda: p.stepSimulation(physicsClientId=cid), 2000, args.repeat)
+        raw = median_seconds(lambda: p.stepSimulation(physicsClientId=cid), 2000, args.repeat) * env.substeps
+        rtf = env.control_dt / seconds
+        versus = f"{rtf / panda:8.2f}x" if panda is not None else f"{'-':>9s}"
+        print(f"{env_id.split('/')[1]:18s} {1 / seconds:8.0f} {rtf:12.1f} {versus} {seconds * 1e6:8.1f} "
+              f"{raw * 1e6:15.1f} {seconds / raw:15.1f}")
+        if args.parts:
+            for name, t in parts(env).items():
+                print(f"    {name:20s} {t * 1e6:7.1f} us")
         env.close()
-        raw_per_env_step = raw * env.substeps
-        print(f"{env_id.split('/')[1]:22s} {1 / step:9.0f} {env.control_dt / step:12.1f} "
-              f"{1 / raw:20.0f} {step / raw_per_env_step:19.1f}")
 
 
 if __name__ == "__main__":

@@ -13,8 +13,10 @@ robot at each point (eq 1-3); and ``wrench`` (6,) where the robot has a wrist se
 Info: ``danger_field``, the total DF = sum_j (SDF_j + DDF_j); ``cost``, the danger-field cost
 ``control_dt * danger_field`` (>= 0; an episode's cost is the time integral of DF);
 ``cost_collision``, 1 while the robot touches an obstacle, a human or the table; ``min_distance``,
-the smallest robot-surface to obstacle/human-surface distance from PyBullet's closest points
-(negative when penetrating, capped at ``DISTANCE_CAP``); ``contact_force``, the summed normal
+the smallest robot-surface to obstacle/human-surface distance (negative when penetrating,
+capped at ``DISTANCE_CAP``), in closed form from the collision capsules (:mod:`dfgym.distances`:
+the robot's links are capsules on its wire-model segments, of radii ``robot_model.link_radii``);
+``contact_force``, the summed normal
 force of all contacts on the robot (N); ``is_success``; ``action_clipped``, how many action
 entries were outside [-1, 1] and clipped.
 """
@@ -27,6 +29,7 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from dfgym.danger_field import DangerFieldParams, danger_field
+from dfgym.distances import capsules_distance
 from dfgym.envs.arm import SimArm
 from dfgym.models import RobotModel, load_robot
 from dfgym.sim import World
@@ -86,7 +89,6 @@ class DangerFieldEnv(gym.Env):
         self._cid = self.world.id
         self.arm = SimArm(self._cid, self.robot_model, "torque" if control_mode == "torque" else "position")
         self._collision_bodies: list[int] = []  # contact with these counts as a collision
-        self._distance_bodies: list[int] = []  # min_distance is measured to these (obstacles, humans)
         self._build_scene()
         self._initial_state = self.world.save_state()
 
@@ -117,7 +119,12 @@ class DangerFieldEnv(gym.Env):
 
     # ----------------------------------------------------------------- subclass hooks
     def _build_scene(self) -> None:
-        """Create the scene's bodies once; fill ``_collision_bodies`` and ``_distance_bodies``."""
+        """Create the scene's bodies once; fill ``_collision_bodies``."""
+        raise NotImplementedError
+
+    def _scene_capsules(self) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacles' or the human's collision capsules at the current time, to which
+        ``min_distance`` is measured: ends (K, 2, 3) and radii (K,)."""
         raise NotImplementedError
 
     def _begin_episode(self, options: dict | None) -> np.ndarray:
@@ -222,7 +229,7 @@ class DangerFieldEnv(gym.Env):
             "cost": self.control_dt * total,
             "cost_collision": float(touching),
             "danger_field": total,
-            "min_distance": self._min_distance(),
+            "min_distance": min(self._surface_distance(kin), DISTANCE_CAP),
             "contact_force": contact_force,
             "is_success": bool(success),
             "task_error": error,
@@ -241,8 +248,15 @@ class DangerFieldEnv(gym.Env):
         touching = any(c[2] in self._collision_bodies for c in contacts)
         return float(force), touching
 
-    def _min_distance(self) -> float:
-        return self.world.min_distance(self.arm.body, self._distance_bodies, DISTANCE_CAP)
+    def _surface_distance(self, kin) -> float:
+        """Smallest robot-to-scene surface distance (m), uncapped; also kept as
+        :attr:`surface_distance`."""
+        ends, radii = self._scene_capsules()
+        self.surface_distance = float(capsules_distance(kin.a, kin.b, self.robot_model.link_radii, ends, radii))
+        return self.surface_distance
+
+    surface_distance: float
+    """The robot-to-scene surface distance (m) at the last reset or step, not capped."""
 
     def render(self):
         self._check_open()

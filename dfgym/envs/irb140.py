@@ -114,9 +114,10 @@ class IRB140Env(DangerFieldEnv, EzPickle):
         world = self.world
         self._table = world.create_box(rgba=(0.55, 0.45, 0.35, 1.0), **_TABLE)
         self._pedestal = world.create_box(rgba=(0.3, 0.3, 0.3, 1.0), **_PEDESTAL)
+        for link in self.arm.links:  # link1's capsule reaches into the pedestal it stands on
+            p.setCollisionFilterPair(self.arm.body, self._pedestal, link, -1, 0, physicsClientId=self._cid)
         self.human = Human(world, floor_z=FLOOR_Z)
         self._collision_bodies += [self._table, *self.human.body_ids]
-        self._distance_bodies += list(self.human.body_ids)
         self._balloon = world.create_sphere(BALLOON_RADIUS, _AWAY, rgba=(0.9, 0.1, 0.1, 0.8))
         p.changeDynamics(self._balloon, -1, contactStiffness=BALLOON_STIFFNESS,
                          contactDamping=BALLOON_DAMPING, physicsClientId=self._cid)
@@ -161,6 +162,9 @@ class IRB140Env(DangerFieldEnv, EzPickle):
         pose, pose_dot = self._script(t)
         self.human.set_pose(pose)
         return self.human.points_and_velocities(pose, pose_dot)
+
+    def _scene_capsules(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.human.capsule_ends, self.human.capsule_radii
 
     def _apply_command(self, command: np.ndarray) -> None:
         """Integrate the acceleration reference over one 4 ms period into joint references."""

@@ -1,6 +1,7 @@
 """Section 4: the planar 2-DOF arm among concave obstacles, torque-controlled.
 
-``PlanarReach-v0``: static cylinders (their centres are the danger-field points); the task is
+``PlanarReach-v0``: static posts, vertical capsules of ``OBSTACLE_HEIGHT`` between the cap
+centres (their centres are the danger-field points); the task is
 to bring the end effector to a goal (x, y). The scenario (start, goal, obstacles) defaults to
 :data:`dfgym.scenarios.NOMINAL_PLANAR`, arranged so that steepest descent on the FIRAS
 potential (eq 17) is trapped between start and goal (Fig. 2b, Fig. 3). Each reset perturbs the
@@ -67,10 +68,11 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
 
     def _build_scene(self) -> None:
         for x, y, radius in self.scenario.obstacles:
-            body = self.world.create_cylinder(radius, OBSTACLE_HEIGHT, position=(x, y, 0.0),
-                                              rgba=(0.8, 0.3, 0.2, 1.0))
+            body = self.world.create_capsule(radius, OBSTACLE_HEIGHT, position=(x, y, 0.0),
+                                             rgba=(0.8, 0.3, 0.2, 1.0))
             self._collision_bodies.append(body)
-            self._distance_bodies.append(body)
+        self._post_radii = np.array([radius for _, _, radius in self.scenario.obstacles], dtype=np.float64)
+        self._post_ends = np.zeros((len(self._post_radii), 2, 3))
         self.world.create_marker(2.5, (0.0, 0.0, -2.6), rgba=(0.85, 0.85, 0.85, 1.0))  # ground, visual only
         self._goal_marker = self.world.create_marker(0.05, position=(*self.scenario.goal, 0.0),
                                                      rgba=(0.1, 0.8, 0.2, 0.6))
@@ -95,13 +97,20 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
 
     def _scene_points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if not self.moving:
-            return self._centres, np.zeros_like(self._centres)
-        angle = self._frequency * t + self._phase
-        points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
-        velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
-        for body, point in zip(self._distance_bodies, points):
-            p.resetBasePositionAndOrientation(body, point, (0, 0, 0, 1), physicsClientId=self._cid)
+            points, velocities = self._centres, np.zeros_like(self._centres)
+        else:
+            angle = self._frequency * t + self._phase
+            points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
+            velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
+            for body, point in zip(self._collision_bodies, points):
+                p.resetBasePositionAndOrientation(body, point, (0, 0, 0, 1), physicsClientId=self._cid)
+        self._post_ends[:, 0] = points
+        self._post_ends[:, 1] = points
+        self._post_ends[:, :, 2] += (-0.5 * OBSTACLE_HEIGHT, 0.5 * OBSTACLE_HEIGHT)
         return points, velocities
+
+    def _scene_capsules(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._post_ends, self._post_radii
 
     def _goal_observation(self) -> np.ndarray:
         return self.goal.copy()

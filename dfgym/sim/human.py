@@ -86,6 +86,8 @@ class Human:
         self.body_ids: tuple[int, ...] = tuple(ids)
         self.regions: dict[int, str] = regions
         self._segments = tuple(segments)
+        self.capsule_radii = np.array([dims.radius(kind) for kind, *_ in _BODIES.values()])
+        self.capsule_ends = np.zeros((len(ids), 2, 3))
         self._reset = world.client.resetBasePositionAndOrientation
         self.set_pose(standing_pose() if pose is None else pose)
 
@@ -94,6 +96,9 @@ class Human:
         q = check_pose(pose)
         kp = self.skeleton.keypoint_tuples(q)
         reset = self._reset
+        for i, (body, ia, ib, _) in enumerate(self._segments):
+            self.capsule_ends[i, 0] = kp[ia]
+            self.capsule_ends[i, 1] = kp[ib]
         for body, ia, ib, inverse_length in self._segments:
             pa, pb = kp[ia], kp[ib]
             if ia == ib:
