@@ -44,13 +44,14 @@ class SimArm:
         for joint, cap in zip(self.joints, self.velocity_cap):
             p.changeDynamics(self.body, joint, maxJointVelocity=cap, physicsClientId=client_id)
         n = model.nq
-        self._forces = model.effort_max.copy()
-        self._position_gains = np.full(n, position_gain)
-        self._velocity_gains = np.full(n, velocity_gain)
-        self._torque = np.zeros(n)
+        # PyBullet reads lists several times faster than NumPy arrays
+        self._forces = model.effort_max.tolist()
+        self._position_gains = [float(position_gain)] * n
+        self._velocity_gains = [float(velocity_gain)] * n
+        self._torque = [0.0] * n
         if control_mode == "torque":
             p.setJointMotorControlArray(self.body, self.joints, p.VELOCITY_CONTROL,
-                                        forces=np.zeros(n), physicsClientId=client_id)
+                                        forces=[0.0] * n, physicsClientId=client_id)
 
     COLOR = (0.95, 0.55, 0.1, 1.0)
     VELOCITY_CAP_FACTOR = 2.0
@@ -72,7 +73,7 @@ class SimArm:
 
     def apply_torque(self, torque: np.ndarray) -> None:
         """Joint torques (N m), held until the next call (see :meth:`before_step`)."""
-        self._torque = torque
+        self._torque = torque.tolist()
 
     def before_step(self) -> None:
         """Send the held torque: PyBullet applies a TORQUE_CONTROL command for one step only."""
@@ -83,7 +84,7 @@ class SimArm:
     def apply_reference(self, q_ref: np.ndarray, qd_ref: np.ndarray) -> None:
         """Position and velocity references for PyBullet's joint loops."""
         p.setJointMotorControlArray(
-            self.body, self.joints, p.POSITION_CONTROL, targetPositions=q_ref,
-            targetVelocities=qd_ref, forces=self._forces, positionGains=self._position_gains,
+            self.body, self.joints, p.POSITION_CONTROL, targetPositions=q_ref.tolist(),
+            targetVelocities=qd_ref.tolist(), forces=self._forces, positionGains=self._position_gains,
             velocityGains=self._velocity_gains, physicsClientId=self._cid,
         )

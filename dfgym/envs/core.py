@@ -23,11 +23,14 @@ entries were outside [-1, 1] and clipped.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pybullet as p
 import gymnasium as gym
 from gymnasium import spaces
 
+from dfgym._jit import njit
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.distances import capsules_distance
 from dfgym.envs.arm import SimArm
@@ -52,6 +55,20 @@ def _ddf_bound(params: DangerFieldParams, segments: int, speed: float) -> float:
     distances = np.geomspace(1e-6, 1e3, 2000)
     peak = np.max(2.0 * distances / (params.eps + distances ** (params.lambda3 + 1.0)))
     return float(segments * max(speed, 1.0) ** params.lambda2 * peak * 1.01)
+
+
+@njit
+def _scale_action(action, scale) -> int:
+    """In place: action -> clip(action, -1, 1) * scale; the number of entries clipped, or -1
+    (and ``action`` unchanged) if one is not finite."""
+    clipped = 0
+    for i in range(action.shape[0]):
+        if not math.isfinite(action[i]):
+            return -1
+        clipped += abs(action[i]) > 1.0
+    for i in range(action.shape[0]):
+        action[i] = min(max(action[i], -1.0), 1.0) * scale[i]
+    return clipped
 
 
 class DangerFieldEnv(gym.Env):
@@ -181,13 +198,13 @@ class DangerFieldEnv(gym.Env):
         raw = np.asarray(action)
         if raw.dtype.kind not in "biuf":
             raise ValueError(f"action must be an array of real numbers, got dtype {raw.dtype}")
-        action = raw.astype(np.float64, copy=False)
-        if action.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        if not np.isfinite(action).all():
-            raise ValueError(f"action must be finite, got {action}")
-        clipped = int(np.count_nonzero(np.abs(action) > 1.0))
-        self._apply_command(np.clip(action, -1.0, 1.0) * self.action_scale)
+        if raw.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {raw.shape}")
+        command = raw.astype(np.float64)  # a new C-contiguous array
+        clipped = _scale_action(command, self.action_scale)
+        if clipped < 0:
+            raise ValueError(f"action must be finite, got {raw}")
+        self._apply_command(command)
         for _ in range(self.substeps):
             self.time += self.physics_dt
             self._points = self._scene_points(self.time)

@@ -30,6 +30,7 @@ import numpy as np
 import pybullet as p
 from gymnasium.utils import EzPickle
 
+from dfgym._jit import njit
 from dfgym.danger_field import DangerFieldParams
 from dfgym.envs.core import DangerFieldEnv
 from dfgym.rotations import quaternion_from_matrix
@@ -168,12 +169,9 @@ class IRB140Env(DangerFieldEnv, EzPickle):
 
     def _apply_command(self, command: np.ndarray) -> None:
         """Integrate the acceleration reference over one 4 ms period into joint references."""
-        model, dt = self.robot_model, self.control_dt
-        qd_ref = np.clip(self._qd_ref + command * dt, -model.qd_max, model.qd_max)
-        q_ref = self._q_ref + qd_ref * dt
-        at_limit = (q_ref < model.q_lower) | (q_ref > model.q_upper)
-        self._q_ref = np.clip(q_ref, model.q_lower, model.q_upper)
-        self._qd_ref = np.where(at_limit, 0.0, qd_ref)
+        model = self.robot_model
+        _integrate_reference(self._q_ref, self._qd_ref, command, self.control_dt,
+                             model.qd_max, model.q_lower, model.q_upper)
         self.arm.apply_reference(self._q_ref, self._qd_ref)
 
     def _goal_observation(self) -> np.ndarray:
@@ -223,6 +221,18 @@ class IRB140Env(DangerFieldEnv, EzPickle):
         return wrench
 
     _camera = dict(target=(0.5, -0.3, -0.1), distance=3.0, yaw=-50.0, pitch=-30.0)
+
+
+@njit
+def _integrate_reference(q_ref, qd_ref, qdd_ref, dt, qd_max, q_lower, q_upper) -> None:
+    """One explicit Euler step of the references, in place: the speed clipped to +-qd_max,
+    the position to [q_lower, q_upper], where the speed reference then becomes 0."""
+    for i in range(q_ref.shape[0]):
+        speed = min(max(qd_ref[i] + qdd_ref[i] * dt, -qd_max[i]), qd_max[i])
+        position = q_ref[i] + speed * dt
+        if position < q_lower[i] or position > q_upper[i]:
+            position, speed = min(max(position, q_lower[i]), q_upper[i]), 0.0
+        q_ref[i], qd_ref[i] = position, speed
 
 
 def rotation_quaternion(rotation: np.ndarray) -> np.ndarray:

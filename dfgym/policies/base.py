@@ -158,7 +158,7 @@ class Policy:
         for key in self._keys:
             if out[key].shape != expected[key]:
                 raise ValueError(f"obs[{key!r}] must have shape {expected[key]}, got {out[key].shape}")
-        if goal_size == 7 and np.abs(np.einsum("...i,...i", goal[..., 3:], goal[..., 3:]) - 1.0).max() > 2e-6:
+        if goal_size == 7 and _quaternion_norm_error(goal) > 2e-6:
             raise ValueError("obs['goal'][3:] must be a unit quaternion (x, y, z, w)")
         return out, batched
 
@@ -217,3 +217,11 @@ class Policy:
 
     def _command(self, obs) -> np.ndarray:
         raise NotImplementedError
+
+
+def _quaternion_norm_error(goal: np.ndarray) -> float:
+    """Largest | |quat|^2 - 1 | of the quaternion goal(s) ``goal[..., 3:]``."""
+    if goal.ndim == 1:
+        x, y, z, w = goal[3:].tolist()
+        return abs(x * x + y * y + z * z + w * w - 1.0)
+    return float(np.abs(np.einsum("...i,...i", goal[..., 3:], goal[..., 3:]) - 1.0).max())
