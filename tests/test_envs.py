@@ -82,12 +82,24 @@ def test_same_seed_same_trajectory(env_id):
 
 def test_different_seeds_differ(env_id):
     if env_id == "dfgym/IRB140Cycle-v0":
-        pytest.skip("the fixed experiment of section 6: nothing in it is random")
+        return  # the fixed experiment: test_cycle_ignores_the_seed says the opposite of this test
     env = gym.make(env_id)
     a, _ = env.reset(seed=1)
     b, _ = env.reset(seed=2)
     assert not (np.array_equal(a["q"], b["q"]) and np.array_equal(a["goal"], b["goal"]))
     env.close()
+
+
+def test_cycle_ignores_the_seed():
+    """IRB140Cycle-v0 is the fixed experiment of section 6 (start, goals, human script, balloon):
+    the same actions give the same trajectory whatever the seed, bit for bit."""
+    env = gym.make("dfgym/IRB140Cycle-v0")
+    a = rollout(env, seed=1, steps=300, action_seed=4)
+    b = rollout(env, seed=2, steps=300, action_seed=4)
+    env.close()
+    assert_identical(a, b)
+    # and the actions do matter (the comparison is not of two constant traces)
+    assert not np.array_equal(a[0]["q"], a[-1][0]["q"])
 
 
 def test_pickle_round_trip(env_id):
@@ -103,9 +115,20 @@ def test_async_vector_env(env_id):
     obs, _ = envs.reset(seed=[0, 0])
     for key, value in obs.items():
         np.testing.assert_array_equal(value[0], value[1], err_msg=key)
+    rng = np.random.default_rng(0)
+    n = envs.single_action_space.shape[0]
+    single = gym.make(env_id)
+    single.reset(seed=0)
     for _ in range(5):
-        obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
-    assert obs["q"].shape[0] == 2 and np.isfinite(reward).all()
+        action = rng.uniform(-1, 1, n)
+        obs, reward, terminated, truncated, info = envs.step(np.stack([action, action]))
+        expected, expected_reward, *_ = single.step(action)
+    single.close()
+    # both workers ran the same episode, and the same as an env in this process
+    for key, value in obs.items():
+        np.testing.assert_array_equal(value[0], value[1], err_msg=key)
+        np.testing.assert_array_equal(value[0], expected[key], err_msg=key)
+    assert reward[0] == reward[1] == expected_reward
     envs.close()
 
 
@@ -113,8 +136,9 @@ def test_info_danger_field_matches_library(env_id):
     env = gym.make(env_id)
     obs, _ = env.reset(seed=0)
     base = env.unwrapped
+    rng = np.random.default_rng(0)
     for _ in range(20):
-        obs, _, _, _, info = env.step(env.action_space.sample())
+        obs, _, _, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
     kin = base.robot_model.kinematics(obs["q"])
     field = danger_field(base.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, obs["qd"], obs["points"])
     np.testing.assert_array_equal(obs["sdf"], field.sdf)
@@ -128,7 +152,7 @@ def test_info_danger_field_matches_library(env_id):
 def test_safety_step_wrapper(env_id):
     env = SafetyStep(gym.make(env_id))
     env.reset(seed=0)
-    result = env.step(env.action_space.sample())
+    result = env.step(np.full(env.action_space.shape, 0.5))
     assert len(result) == 6 and result[2] == result[5]["cost"]
     env.close()
 
@@ -145,7 +169,7 @@ def test_rgb_array_render(env_id):
 def test_bad_actions(env_id):
     env = gym.make(env_id)
     with pytest.raises(RuntimeError, match="reset"):
-        env.unwrapped.step(env.action_space.sample())
+        env.unwrapped.step(np.zeros(env.action_space.shape))
     env.reset(seed=0)
     n = env.action_space.shape[0]
     with pytest.raises(ValueError, match="action"):

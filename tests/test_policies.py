@@ -298,6 +298,7 @@ def test_batched_predict_equals_loop(name, robot, mode, goal_size):
     rng = np.random.default_rng(9)
     env = fake_env(robot, mode, m=6, goal_size=goal_size)
     policy = make_policy(name, env)
+    env.observation_space.seed(9)  # its unbounded boxes sample the keys not set below
     singles = []
     for _ in range(4):
         obs = env.observation_space.sample()

@@ -14,25 +14,24 @@ import dfgym
 from dfgym.scenarios import NOMINAL_PLANAR
 
 
-def open_files() -> int:
-    return len(os.listdir(f"/proc/{os.getpid()}/fd"))
-
-
 def connected_clients(ids) -> list[int]:
     return [i for i in ids if p.isConnected(physicsClientId=i)]
 
 
 def test_make_reset_close_cycles_leak_nothing():
-    gym.make("dfgym/PlanarReach-v0").close()  # warm up imports and caches
-    files = open_files()
+    """Each closed env releases its own physics client (checked per object, not by counting the
+    process's file descriptors, which other tests and libraries open and close too)."""
     ids = []
     for i in range(200):
         env = gym.make(dfgym.ENV_IDS[i % len(dfgym.ENV_IDS)])
         env.reset(seed=i)
-        ids.append(env.unwrapped.world.id)
+        client = env.unwrapped.world.id
+        assert p.isConnected(physicsClientId=client)
+        ids.append(client)
         env.close()
+        assert not p.isConnected(physicsClientId=client)
+        assert not env.unwrapped.world.connected
     assert connected_clients(ids) == []
-    assert open_files() <= files
 
 
 def test_garbage_collected_env_disconnects():
@@ -204,7 +203,7 @@ def test_async_worker_death_raises_in_parent():
     envs = gym.vector.AsyncVectorEnv([lambda: _DiesOnStep(gym.make("dfgym/PlanarReach-v0"))] * 2)
     envs.reset(seed=0)
     with pytest.raises(Exception):  # EOFError / BrokenPipeError from the dead worker's pipe
-        envs.step(envs.action_space.sample())
+        envs.step(np.zeros((2, 2), dtype=np.float32))
     for process in envs.processes:  # its pipes are broken: close() itself would raise
         process.terminate()
         process.join()

@@ -88,7 +88,7 @@ def test_decision_period_equals_repeating_the_action():
 def test_decision_period_stops_at_the_time_limit():
     env = DecisionPeriod(gym.make(PLANAR, max_episode_steps=25), 10)
     env.reset(seed=0)
-    flags = [env.step(env.action_space.sample() * 0)[3] for _ in range(3)]
+    flags = [env.step(np.zeros(2, dtype=np.float32))[3] for _ in range(3)]
     assert flags == [False, False, True]  # 10 + 10 + 5 control steps
     assert env.unwrapped.time == pytest.approx(25 * env.unwrapped.control_dt)
 
