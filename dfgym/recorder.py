@@ -144,9 +144,11 @@ class EpisodeRecorder:
             if link == -1:
                 continue  # the fixed base: no joint torque
             force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
-            com, orientation = p.getLinkState(body, link, physicsClientId=cid)[:2]
+            # calculateJacobian takes the point in the link's URDF frame (getLinkState's
+            # worldLinkFrame, entries 4-5), not in its centre-of-mass frame (entries 0-1)
+            origin, orientation = p.getLinkState(body, link, physicsClientId=cid)[4:6]
             rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-            local = rotation.T @ (np.asarray(c[5]) - np.asarray(com))
+            local = rotation.T @ (np.asarray(c[5]) - np.asarray(origin))
             linear, _ = p.calculateJacobian(body, link, local.tolist(), positions, zeros, zeros, physicsClientId=cid)
             torque += (np.asarray(linear)[:, self._columns]).T @ force
         return torque
