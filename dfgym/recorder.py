@@ -146,7 +146,7 @@ class EpisodeRecorder:
             force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
             # calculateJacobian takes the point in the link's URDF frame (getLinkState's
             # worldLinkFrame, entries 4-5), not in its centre-of-mass frame (entries 0-1)
-            origin, orientation = p.getLinkState(body, link, physicsClientId=cid)[4:6]
+            origin, orientation = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=cid)[4:6]
             rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
             local = rotation.T @ (np.asarray(c[5]) - np.asarray(origin))
             linear, _ = p.calculateJacobian(body, link, local.tolist(), positions, zeros, zeros, physicsClientId=cid)
@@ -161,7 +161,10 @@ class EpisodeRecorder:
         return self._env.world.min_distance(self._body, self._human_ids, SEPARATION_CAP)
 
     def _link_states(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        states = p.getLinkStates(self._body, self._links, computeLinkVelocity=1, physicsClientId=self._cid)
+        # computeForwardKinematics: without it PyBullet returns the link poses (and the COM velocities
+        # derived from them) of the previous step
+        states = p.getLinkStates(self._body, self._links, computeLinkVelocity=1, computeForwardKinematics=1,
+                                 physicsClientId=self._cid)
         return {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}
 
     def _human_poses(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
