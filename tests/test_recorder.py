@@ -1,0 +1,231 @@
+"""dfgym/recorder.py end to end, every physical quantity against an independent computation.
+
+- Contact torque T_ext on a torque arm (planar): the arm pressed by a constant torque against a
+  post comes to rest, so statics says T_ext = -T (no gravity in the plane); and each contact's
+  J_p^T f is recomputed with Pinocchio's joint Jacobian moved to the contact point.
+- ISO/TS 15066 power and force limiting on the IRB-140: a static human stands in the path of
+  the tool; joint 1 is scripted to a constant speed (a ramp of the acceleration reference,
+  then zero). Each contact's region comes from the body's name and REFERENCE.md's region of
+  that body part (written here); its relative speed from Pinocchio's Jacobian at the contact
+  point (the human is static); m_R = M/2 from PyBullet's link masses; v_rel,max = 2 F_max /
+  sqrt(mu k) from the REFERENCE.md table, written here; the worst ratio and the violation steps
+  by hand.
+- Speed and separation monitoring: the robot's speed from PyBullet's link velocities (every
+  link frame is a joint origin, i.e. a wire-model point), the separation from PyBullet's closest
+  points measured without the env's 1 m cap, S_p by the formula of REFERENCE.md with the
+  defaults written here; the episode passes through states beyond the cap whose S_p exceeds it.
+
+Expected values are computed from the states the simulation reached, not from stored numbers.
+"""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+import pytest
+
+import dfgym  # noqa: F401  (registers the ids)
+from dfgym.metrics import episode_metrics
+from dfgym.policies import PassivityController
+from dfgym.recorder import EpisodeRecorder
+from dfgym.scenarios import PlanarScenario
+from dfgym.sim.human import BODY_NAMES
+
+# ISO/TS 15066 Annex A (REFERENCE.md): F_max (N), k (N/mm), m_H (kg)
+ISO = {
+    "skull/forehead": (130, 150, 4.4), "face": (65, 75, 4.4), "neck": (150, 50, 1.2),
+    "back/shoulders": (210, 35, 40), "chest": (140, 25, 40), "abdomen": (110, 10, 40),
+    "pelvis": (180, 25, 40), "upper arm/elbow": (150, 30, 3), "lower arm/wrist": (160, 40, 2),
+    "hands/fingers": (140, 75, 0.6), "thighs/knees": (220, 50, 75), "lower legs": (130, 60, 75),
+}
+# the human's bodies by name, and the body part each one is (REFERENCE.md's regions)
+BODY_PART = {
+    "head": "skull/forehead", "neck": "neck", "chest": "chest", "abdomen": "abdomen",
+    "left_upper_arm": "upper arm/elbow", "right_upper_arm": "upper arm/elbow",
+    "left_forearm": "lower arm/wrist", "right_forearm": "lower arm/wrist",
+    "left_hand": "hands/fingers", "right_hand": "hands/fingers",
+    "left_thigh": "thighs/knees", "right_thigh": "thighs/knees",
+    "left_shin": "lower legs", "right_shin": "lower legs",
+}
+# S_p constants (REFERENCE.md / ISO 13855 walking speed; the recorder's documented defaults)
+T_R, DECELERATION, C, Z_D, Z_R, V_H = 0.1, 5.0, 0.1, 0.05, 0.01, 1.6
+CAP = 1.0  # the env's min_distance cap (m)
+
+
+def protective_separation(v):
+    t_s = v / DECELERATION
+    return V_H * (T_R + t_s) + v * T_R + v * v / (2 * DECELERATION) + C + Z_D + Z_R
+
+
+def v_rel_max(region, m_r):
+    f_max, k_n_mm, m_h = ISO[region]
+    if region in ("skull/forehead", "face"):
+        return 0.0
+    mu = 1.0 / (1.0 / m_h + 1.0 / m_r)
+    return 2.0 * f_max / math.sqrt(mu * k_n_mm * 1e3)
+
+
+def point_velocity(model, link_name, q, qd, point):
+    """Velocity of a point fixed to the link named ``link_name`` (Pinocchio, world axes)."""
+    data = model.model.createData()
+    pin.computeJointJacobians(model.model, data, q)
+    joint = model.model.frames[model.model.getFrameId(link_name)].parentJoint
+    jac = pin.getJointJacobian(model.model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    twist = jac @ qd
+    return twist[:3] + np.cross(twist[3:], point - data.oMi[joint].translation)
+
+
+def point_jacobian(model, link_name, q, point):
+    data = model.model.createData()
+    pin.computeJointJacobians(model.model, data, q)
+    joint = model.model.frames[model.model.getFrameId(link_name)].parentJoint
+    jac = pin.getJointJacobian(model.model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    r = point - data.oMi[joint].translation
+    return jac[:3] - np.cross(r[:, None], jac[3:], axis=0)  # v = v_o + w x r = v_o - r x w
+
+
+def link_names(cid, body):
+    return {j: p.getJointInfo(body, j, physicsClientId=cid)[12].decode() for j in range(p.getNumJoints(body, physicsClientId=cid))}
+
+
+# ------------------------------------------------------------------ contact torque (torque arm)
+PRESS = PlanarScenario(start_q=(0.0, 0.3), goal=(1.0, 1.0), obstacles=((0.6, 0.2, 0.1),))
+
+
+def test_contact_torque_balances_the_applied_torque_at_rest():
+    env = gym.make("dfgym/PlanarReach-v0", scenario=PRESS, perturb=False)
+    obs, info = env.reset(seed=0)
+    base = env.unwrapped
+    cid, body, model = base.world.id, base.arm.body, base.robot_model
+    recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
+    recorder.reset(obs, info)
+    action = np.array([0.2, 0.0])  # 10 N m on joint 1 turns link 1 onto the post
+    for _ in range(1500):
+        obs, _, _, _, info = env.step(action)
+        recorder.step(obs, info, 0.0)
+    contacts = [c for c in p.getContactPoints(bodyA=body, physicsClientId=cid) if c[2] != body]
+    assert contacts and {c[3] for c in contacts} == {base.arm.joints[0]}  # link 1 on the post
+    names = link_names(cid, body)
+    by_hand = sum(point_jacobian(model, names[c[3]], obs["q"], np.array(c[5])).T
+                  @ (c[9] * np.array(c[7]) + c[10] * np.array(c[11]) + c[12] * np.array(c[13])) for c in contacts)
+    t_ext = recorder._contact_torque(obs["q"])
+    np.testing.assert_allclose(t_ext, by_hand, rtol=1e-9, atol=1e-9)
+    # statics on joint 1 (joint 2 still drifts slowly: its Coriolis coupling is below 1e-3 N m)
+    assert abs(obs["qd"][0]) < 1e-6
+    assert t_ext[0] == pytest.approx(-action[0] * base.action_scale[0], rel=1e-3)
+    # and the recorded port power is qd^T T_ext of those torques
+    assert recorder.record().power[-1] == pytest.approx(obs["qd"] @ by_hand, rel=1e-6, abs=1e-12)
+    env.close()
+
+
+# ------------------------------------------------------------------ IRB-140 and a static human
+def sweep(human_angle, human_radius, joint1_action, ramp_steps, steps):
+    """Joint 1 ramped for ``ramp_steps`` then held at constant speed; a static human at
+    (radius, angle) around the base, facing it. Returns what the recorder and the oracles saw."""
+    position = (human_radius * math.cos(human_angle), human_radius * math.sin(human_angle))
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="static",
+                   human_params={"position": position, "heading": human_angle + math.pi})
+    obs, info = env.reset(seed=0)
+    base = env.unwrapped
+    cid, body, model = base.world.id, base.arm.body, base.robot_model
+    names = link_names(cid, body)
+    human = dict(zip(base.human.body_ids, BODY_NAMES))
+    recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
+    recorder.reset(obs, info)
+    links = list(range(p.getNumJoints(body, physicsClientId=cid)))
+    out = {k: [] for k in ("speed", "distance", "contacts")}
+    previous = obs
+    for k in range(steps):
+        action = np.zeros(6)
+        action[0] = joint1_action if k < ramp_steps else 0.0
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not (terminated or truncated)
+        recorder.step(obs, info, 0.0)
+        # robot speed: fastest link-frame origin, from PyBullet's link velocities
+        speeds = []
+        for s in p.getLinkStates(body, links, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid):
+            com, frame, v, w = (np.array(s[i]) for i in (0, 4, 6, 7))
+            speeds.append(np.linalg.norm(v + np.cross(w, frame - com)))
+        out["speed"].append(max(speeds))
+        # separation without the env's cap
+        out["distance"].append(min(min((c[8] for c in p.getClosestPoints(body, h, 10.0, physicsClientId=cid)), default=10.0)
+                                   for h in base.human.body_ids))
+        for c in p.getContactPoints(bodyA=body, physicsClientId=cid):
+            if c[2] not in human:
+                continue
+            point = np.array(c[5])
+            v = max(np.linalg.norm(point_velocity(model, names[c[3]], o["q"], o["qd"], point)) for o in (previous, obs))
+            out["contacts"].append((k, BODY_PART[human[c[2]]], v))
+        previous = obs
+    masses = [p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in links]
+    record = recorder.record()
+    env.close()
+    return record, {k: v if k == "contacts" else np.array(v) for k, v in out.items()} | {"masses": masses}
+
+
+@pytest.fixture(scope="module")
+def collision():
+    # the human's left thigh stands where the tool passes (tool 0.2 m above the table, thigh height)
+    return sweep(human_angle=1.6, human_radius=0.6, joint1_action=1.0, ramp_steps=10, steps=300)
+
+
+def test_effective_mass_is_half_the_moving_mass(collision):
+    record, oracle = collision
+    moving = sum(oracle["masses"])  # every link after the fixed base; the URDF's inertial masses
+    assert moving == pytest.approx(34.56 + 15.99 + 16.98 + 3.74 + 0.30 + 0.055, abs=1e-9)  # REFERENCE.md
+    assert record.m_r == pytest.approx(moving / 2.0, rel=1e-12)  # m_R = M/2 + m_L, m_L = 0
+
+
+def test_contact_regions_and_speeds(collision):
+    record, oracle = collision
+    contacts = oracle["contacts"]
+    assert len(contacts) > 10
+    assert record.contact_steps.tolist() == [c[0] for c in contacts]
+    assert list(record.contact_regions) == [c[1] for c in contacts]
+    np.testing.assert_allclose(record.contact_speeds, [c[2] for c in contacts], rtol=1e-6, atol=1e-9)
+    # the first contact is made at the tool's scripted speed: joint 1 at 10 * 40 * 0.004 = 1.6 rad/s
+    first = record.contact_speeds[0]
+    assert first > 0.5
+
+
+def test_pfl_metrics_by_hand(collision):
+    record, oracle = collision
+    m_r = sum(oracle["masses"]) / 2.0
+    ratios = [v / v_rel_max(region, m_r) for _, region, v in oracle["contacts"]]
+    violating = {k for (k, region, v) in oracle["contacts"] if v > v_rel_max(region, m_r)}
+    metrics = episode_metrics(record)
+    assert metrics["pfl_worst_ratio"] == pytest.approx(max(ratios), rel=1e-6)
+    assert metrics["pfl_violation_steps"] == len(violating)
+    assert metrics["pfl_head_contacts"] == 0
+    assert max(ratios) > 1.0 and 0 < len(violating) < len({c[0] for c in oracle["contacts"]})  # both kinds
+
+
+def check_ssm(record, oracle, dt):
+    speed, distance = oracle["speed"], oracle["distance"]
+    np.testing.assert_allclose(record.robot_speed, speed, rtol=1e-6, atol=1e-9)
+    s_p = protective_separation(speed)
+    measured = np.where((distance < CAP) | (s_p > CAP), np.minimum(distance, 5.0), CAP)
+    np.testing.assert_allclose(record.human_distance, measured, rtol=0, atol=1e-6)
+    expected = dt * np.count_nonzero(distance < s_p)
+    assert episode_metrics(record)["ssm_time_below"] == pytest.approx(expected, abs=1e-12)
+    return s_p
+
+
+def test_ssm_time_in_the_collision_run(collision):
+    record, oracle = collision
+    check_ssm(record, oracle, record.dt)
+
+
+def test_ssm_time_beyond_the_cap():
+    """The human 1.9 m out on the x axis; joint 1 swings the arm past it at full speed: the
+    separation is 1.2-1.6 m, beyond the env's cap, while S_p at about 1.9 m/s is 1.6 m."""
+    record, oracle = sweep(human_angle=0.0, human_radius=1.9, joint1_action=-1.0, ramp_steps=25, steps=250)
+    s_p = check_ssm(record, oracle, record.dt)
+    beyond = oracle["distance"] >= CAP
+    assert beyond.all()  # every state is beyond the cap here ...
+    below = oracle["distance"] < s_p
+    # ... and some are below S_p and some not: the capped value alone would call them all below
+    assert below.any() and (~below & (s_p > CAP)).any()
+    print(f"\nbeyond the cap: {below.sum()} of {len(below)} steps below S_p")
