@@ -10,10 +10,46 @@ from dfgym.iso15066 import SeparationParams
 
 
 # ------------------------------------------------------------------------------ ISO/TS 15066
-def test_region_table_units():
-    chest = iso15066.REGIONS["chest"]
-    assert (chest.f_max, chest.p_max, chest.k, chest.m_h) == (140, 120e4, 25e3, 40)
-    assert len(iso15066.REGIONS) == 12
+# REFERENCE.md's ISO/TS 15066 Annex A table, as printed there (N, N/cm^2, N/mm, kg)
+ISO_TABLE = """
+skull/forehead | 130 | 130 | 150 | 4.4
+face | 65 | 110 | 75 | 4.4
+neck | 150 | 140 | 50 | 1.2
+back/shoulders | 210 | 160 | 35 | 40
+chest | 140 | 120 | 25 | 40
+abdomen | 110 | 140 | 10 | 40
+pelvis | 180 | 210 | 25 | 40
+upper arm/elbow | 150 | 190 | 30 | 3
+lower arm/wrist | 160 | 180 | 40 | 2
+hands/fingers | 140 | 200 | 75 | 0.6
+thighs/knees | 220 | 250 | 50 | 75
+lower legs | 130 | 220 | 60 | 75
+"""
+ISO_ROWS = {name.strip(): tuple(float(x) for x in rest)
+            for name, *rest in (line.split("|") for line in ISO_TABLE.strip().splitlines())}
+
+
+@pytest.mark.parametrize("region", sorted(ISO_ROWS))
+def test_region_table_row(region):
+    f_max, p_max_n_cm2, k_n_mm, m_h = ISO_ROWS[region]
+    limits = iso15066.REGIONS[region]
+    # SI units: 1 N/cm^2 = 1e4 N/m^2, 1 N/mm = 1e3 N/m
+    assert (limits.f_max, limits.p_max, limits.k, limits.m_h) == pytest.approx((f_max, p_max_n_cm2 * 1e4, k_n_mm * 1e3, m_h), rel=1e-12)
+
+
+def test_region_table_has_exactly_the_standards_rows():
+    assert set(iso15066.REGIONS) == set(ISO_ROWS)
+
+
+@pytest.mark.parametrize("region", sorted(ISO_ROWS))
+@pytest.mark.parametrize("m_r", [5.0, 35.8125])  # a light arm; the IRB-140 (71.625 kg moving / 2)
+def test_max_relative_speed_every_row_by_hand(region, m_r):
+    f_max, _, k_n_mm, m_h = ISO_ROWS[region]
+    mu = m_h * m_r / (m_h + m_r)
+    quasi_static = f_max / math.sqrt(mu * k_n_mm * 1e3)
+    assert iso15066.max_relative_speed(region, m_r, transient=False) == pytest.approx(quasi_static, rel=1e-12)
+    transient = 0.0 if region in ("skull/forehead", "face") else 2.0 * quasi_static
+    assert iso15066.max_relative_speed(region, m_r) == pytest.approx(transient, rel=1e-12)
 
 
 def test_max_relative_speed_by_hand():
