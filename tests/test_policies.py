@@ -141,6 +141,31 @@ def random_irb_state(rng, m=6):
     return dict(q=q, qd=qd, goal=goal, points=pts, wrench=wrench)
 
 
+def quad_field_3d(eps, q, qd, point):
+    """SDF and DDF of eq 1-3 (paper exponents 2, 2, 1) at ``point`` by scipy quadrature along the
+    IRB-140 wire model: the segment ends and their velocities from Pinocchio's kinematics."""
+    kin = IRB.kinematics(q)
+    sdf = ddf = 0.0
+    for a, b, ja, jb in zip(kin.a, kin.b, kin.ja, kin.jb):
+        va, vb = ja @ qd, jb @ qd
+
+        def d_v(s, a=a, b=b, va=va, vb=vb):
+            return point - a - s * (b - a), va + s * (vb - va)
+
+        def static(s):
+            d, _ = d_v(s)
+            return 1.0 / (eps + d @ d)  # eq 1
+
+        def kinetic(s):
+            d, v = d_v(s)
+            dist, speed = np.linalg.norm(d), np.linalg.norm(v)
+            return speed * (dist * speed + d @ v) / (eps + dist**2)  # eq 2
+
+        sdf += quad(static, 0.0, 1.0, epsabs=0.0, epsrel=1e-12, limit=200)[0]
+        ddf += quad(kinetic, 0.0, 1.0, epsabs=0.0, epsrel=1e-12, limit=200)[0]
+    return sdf, ddf
+
+
 def pose_u(q, goal, k_p, k_o, zeta):
     """Eq 18 with e = v^d - v(q): position error and quaternion difference (sign-aligned)."""
     kin = IRB.kinematics(q)
@@ -167,14 +192,23 @@ def test_acceleration_command_is_eq20(seed):
     e_o = eta * eps_d - eta_d * eps + np.cross(eps, eps_d)
     s = k_p * e_p @ e_p + k_o * (quat_d - quat) @ (quat_d - quat)
     minus_grad_u = zeta * kin.ee_jacobian.T @ np.r_[k_p * e_p, 0.5 * k_o * e_o] / (s + zeta) ** 2
-    field = danger_field(DangerFieldParams(eps=0.1), kin.a, kin.b, kin.ja, kin.jb, qd, obs["points"])
-    alpha, beta = 0.5 * field.sdf.sum(), 0.5 * field.ddf.sum()
-    grad_sdf = field.grad_sdf.sum(axis=0)
+    # alpha = 0.5 SDF, beta = 0.5 DDF (section 6) and the gradients, by scipy quadrature of eq 1-3
+    # along the wire model and central differences: not from dfgym.danger_field
+    pts, eps_df = obs["points"], 0.1
+    sdf = sum(quad_field_3d(eps_df, q, np.zeros(6), r)[0] for r in pts)
+    ddf = sum(quad_field_3d(eps_df, q, qd, r)[1] for r in pts)
+    grad_sdf = central_difference(lambda x: sum(quad_field_3d(eps_df, x, np.zeros(6), r)[0] for r in pts), q, h=1e-6)
+    ddf_dqd = central_difference(lambda x: sum(quad_field_3d(eps_df, q, x, r)[1] for r in pts), qd, h=1e-6)
+    alpha, beta = 0.5 * sdf, 0.5 * ddf
     p_perp = np.eye(6) * (qd @ qd) - np.outer(qd, qd)
     expected = (kin.ee_jacobian.T @ obs["wrench"] + gamma * minus_grad_u - k_d * qd
-                - alpha * p_perp @ grad_sdf - beta * field.ddf_dqd.sum(axis=0))
+                - alpha * p_perp @ grad_sdf - beta * ddf_dqd)
     got = policy.command(obs)
-    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+    # central differences of the quadrature: errors about 5e-8 relative
+    np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
+    # the danger-field terms are far above that tolerance (measured 0.94-1.0 of the command norm)
+    field_terms = np.linalg.norm(alpha * p_perp @ grad_sdf) + np.linalg.norm(beta * ddf_dqd)
+    assert field_terms > 1e-4 * np.linalg.norm(expected)
     # eq 19 is the gradient of eq 18, and the goal quaternion's sign does not matter.
     fd = -central_difference(lambda x: pose_u(x, goal, k_p, k_o, zeta), q, h=1e-6)
     np.testing.assert_allclose(minus_grad_u, fd, rtol=1e-6, atol=1e-8)
@@ -248,10 +282,19 @@ def test_storage_decreases_along_planar_closed_loop():
 # -- FIRAS and PD -----------------------------------------------------------------------------
 
 
-def test_firas_command_is_minus_gradient_of_its_potential():
+def firas_repulsion_by_quadrature(eps, q, pts, threshold=5.0):
+    """U_rep of eq 17, sum_j max(SDF_j - SDF_t, 0)^2, with SDF_j by scipy quadrature of eq 1."""
+    excess = [max(quad_sdf(eps, q, r[:2]) - threshold, 0.0) for r in pts]
+    return float(np.dot(excess, excess))
+
+
+def test_firas_command_is_eq17_by_quadrature():
+    """-gamma grad U - grad U_rep - K_D qd with U_rep from scipy's SDF and central differences:
+    nothing of dfgym's danger field or of FIRAS's own repulsion() in the expected value."""
     rng = np.random.default_rng(7)
     policy = FirasController.from_env(fake_env(PLANAR, "torque"))
     pd = PDController.from_env(fake_env(PLANAR, "torque"))
+    eps, gamma, k_d = DEFAULT_EPS, 10.0, 10.0  # section 4
     active = 0
     for _ in range(10):
         q, _, goal, _ = random_planar_state(rng)
@@ -261,13 +304,16 @@ def test_firas_command_is_minus_gradient_of_its_potential():
         pts = np.c_[on_link + np.outer(rng.uniform(0.1, 0.3, 3) * rng.choice([-1, 1], 3), normal), np.zeros(3)]
         qd = rng.normal(size=2)
         obs = dict(q=q, qd=qd, goal=goal, points=pts)
-        potential = lambda x: policy.storage(dict(obs, q=x, qd=np.zeros(2)))  # noqa: E731 (gamma U + U_rep)
-        expected = -central_difference(potential, q, h=1e-6) - 10.0 * qd
-        np.testing.assert_allclose(policy.command(obs), expected, rtol=1e-6, atol=1e-6)
-        kin = PLANAR.kinematics(q)
-        sdf = danger_field(policy.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, pts).sdf
-        active += (sdf >= 5.0).any()
-        if not (sdf >= 5.0).any():
+        grad_rep = central_difference(lambda x: firas_repulsion_by_quadrature(eps, x, pts), q, h=1e-6)
+        grad_u = central_difference(lambda x: planar_u(x, goal), q, h=1e-6)
+        expected = -gamma * grad_u - grad_rep - k_d * qd
+        np.testing.assert_allclose(policy.command(obs), expected, rtol=1e-6, atol=1e-5)
+        # its storage adds U_rep to gamma U + 1/2 qd^T B qd
+        v = gamma * planar_u(q, goal) + 0.5 * qd @ PLANAR.mass_matrix(q) @ qd + firas_repulsion_by_quadrature(eps, q, pts)
+        assert policy.storage(obs) == pytest.approx(v, rel=1e-9)
+        on = max(quad_sdf(eps, q, r[:2]) for r in pts) > 5.0
+        active += on
+        if not on:
             np.testing.assert_allclose(policy.command(obs), pd.command(obs), rtol=1e-12)
     assert active >= 2  # the repulsion was tested, not only the attraction
 
