@@ -310,3 +310,86 @@ def test_goal_offset_needs_a_goal_of_a_known_size():
         AgentObservation(gym.wrappers.FilterObservation(env, ["q", "qd"]), goal_offset=True)
     with pytest.raises(ValueError, match="goal_offset"):
         AgentObservation(env, goal_offset=1)
+
+
+# ------------------------------------------------------------------ the multiplier reaches the rewards
+SHORT_PLANAR = "dfgym-test/ShortPlanarReach-v0"
+LAGRANGIAN_CONFIG = """
+decision_period = 10
+eval_episodes = 0
+[ppo]
+n_steps = 64
+batch_size = 64
+n_epochs = 1
+[ppo-lag]
+cost_limit = 0.0
+lambda_lr = 0.05
+lambda_initial = 0.01
+lambda_max = 10.0
+"""
+
+
+def test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost(tmp_path, monkeypatch):
+    """A short ppo-lag run: every reward in SB3's rollout buffer is the env's reward minus the
+    multiplier of that rollout times the env's cost, read below the CostPenalty wrapper; the
+    multiplier of rollout k is the one logged after rollout k - 1, and the logged values follow
+    the dual-ascent recursion on the episode costs summed here from the same records."""
+    import stable_baselines3
+
+    from dfgym import training
+
+    if SHORT_PLANAR not in gym.registry:  # 200 control steps = 20 decisions: episodes end in a rollout
+        gym.register(SHORT_PLANAR, entry_point="dfgym.envs.planar:PlanarEnv", max_episode_steps=200)
+    steps_seen, buffers = [], []
+    inner_step = DecisionPeriod.step
+
+    def recording_step(self, action):
+        result = inner_step(self, action)
+        _, reward, terminated, truncated, info = result
+        steps_seen.append((float(reward), float(info["cost"]), bool(terminated or truncated), bool(truncated)))
+        return result
+
+    collect = stable_baselines3.PPO.collect_rollouts
+
+    def recording_collect(self, *args, **kwargs):
+        done = collect(self, *args, **kwargs)
+        buffers.append(self.rollout_buffer.rewards[:, 0].copy())
+        return done
+
+    monkeypatch.setattr(DecisionPeriod, "step", recording_step)
+    monkeypatch.setattr(stable_baselines3.PPO, "collect_rollouts", recording_collect)
+    config = tmp_path / "lag.toml"
+    config.write_text(LAGRANGIAN_CONFIG)
+    out = tmp_path / "run"
+    training.train(SHORT_PLANAR, "ppo-lag", 320, out, seed=0, config=config, progress=False)
+    with (out / "progress.csv").open() as f:
+        logged = [float(r["lagrangian/lambda"]) for r in csv.DictReader(f)]
+    n = 64
+    assert len(buffers) == len(logged) == 5 and len(steps_seen) == 5 * n
+    # lambda by hand: dual ascent on the costs of the episodes that ended in each rollout
+    expected_lambda, lam, episode_cost = [], 0.01, 0.0
+    for k in range(5):
+        ended = []
+        for reward, cost, done, _ in steps_seen[k * n:(k + 1) * n]:
+            episode_cost += cost
+            if done:
+                ended.append(episode_cost)
+                episode_cost = 0.0
+        if ended:
+            lam = min(max(lam + 0.05 * (np.mean(ended) - 0.0), 0.0), 10.0)
+        expected_lambda.append(lam)
+    np.testing.assert_allclose(logged, expected_lambda, rtol=1e-9)
+    assert len(set(logged)) > 2  # it moved, so a stale coefficient would be seen
+    # the rewards SB3 trained on
+    coefficients = [0.01, *logged[:-1]]
+    checked = 0
+    for k, buffer in enumerate(buffers):
+        for i, (reward, cost, _, truncated) in enumerate(steps_seen[k * n:(k + 1) * n]):
+            if truncated:
+                continue  # SB3 adds gamma V(s_T) to rewards cut by the time limit
+            assert buffer[i] == pytest.approx(reward - coefficients[k] * cost, rel=1e-6, abs=1e-6)
+            checked += 1
+    assert checked > 250
+    # and the penalty is not negligible against the task reward in the later rollouts
+    late = [coefficients[4] * cost for _, cost, _, _ in steps_seen[4 * n:]]
+    assert max(late) > 1e-3
