@@ -86,3 +86,48 @@ def test_sb3_model_on_flattened_observations(tmp_path, capsys):
     env.close()
     assert run_cli("--env", ENV, "--policy", f"{path}:ppo", "--seeds", "0", "--max-steps", "10", "--jobs", "1") == 0
     assert "ppo:ppo_planar" in capsys.readouterr().out
+
+
+def test_irb140_cycle_safety_columns_against_pybullet(tmp_path, capsys):
+    """``dfgym eval`` on the human env: the PFL and SSM columns of episodes.csv are numbers, and
+    the SSM time equals one recomputed here from PyBullet (link-frame speeds, uncapped closest
+    points to the human) with S_p by hand, on the same seeded episode run in this process."""
+    import csv
+
+    import numpy as np
+    import pybullet as p
+
+    from dfgym.policies import PassivityController
+    from test_recorder import protective_separation
+
+    env_id, steps = "dfgym/IRB140Cycle-v0", 2500  # 10 s: the human walks in at 7 s and starts working
+    assert run_cli("--env", env_id, "--policy", "passivity", "--seeds", "0", "--max-steps", str(steps),
+                   "--jobs", "1", "--out", str(tmp_path)) == 0
+    with (tmp_path / "episodes.csv").open() as f:
+        row = next(csv.DictReader(f))
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0)
+    base = env.unwrapped
+    cid, body = base.world.id, base.arm.body
+    links = list(range(p.getNumJoints(body, physicsClientId=cid)))
+    policy = PassivityController.from_env(env)
+    below, contacts = 0, 0
+    for _ in range(steps):
+        obs, *_ = env.step(policy.predict(obs)[0])
+        speed = 0.0
+        for s in p.getLinkStates(body, links, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid):
+            com, frame, v, w = (np.array(s[i]) for i in (0, 4, 6, 7))
+            speed = max(speed, np.linalg.norm(v + np.cross(w, frame - com)))
+        distance = min(min((c[8] for c in p.getClosestPoints(body, h, 10.0, physicsClientId=cid)), default=10.0)
+                       for h in base.human.body_ids)
+        below += distance < protective_separation(speed)
+        contacts += sum(c[2] in base.human.regions for c in p.getContactPoints(bodyA=body, physicsClientId=cid))
+    env.close()
+    assert float(row["steps"]) == steps
+    assert below > 0  # the human came within S_p
+    assert float(row["ssm_time_below"]) == pytest.approx(below * base.control_dt, abs=1e-9)
+    pfl = (float(row["pfl_violation_steps"]), float(row["pfl_head_contacts"]), float(row["pfl_worst_ratio"]))
+    if contacts == 0:  # as measured: no human contact in the first 10 s, so PFL counts nothing
+        assert pfl == (0, 0, 0)
+    else:  # contact speeds are checked against Pinocchio in test_recorder.py
+        assert all(np.isfinite(pfl)) and pfl[0] >= 0

@@ -208,25 +208,33 @@ def train_cli(*args):
 
 
 @pytest.mark.parametrize("algo", ALGOS)
-def test_short_training_run_writes_its_files_and_evaluates(algo, tmp_path, capsys):
+def test_short_training_run_records_what_it_did(algo, tmp_path, capsys):
     out = tmp_path / algo
     assert train_cli("--algo", algo, "--env", "PlanarReach-v0", "--steps", "2000", "--seed", "1",
                      "--out", str(out), "--eval-episodes", "1", "--eval-max-steps", "200") == 0
-    for name in ("model.zip", "run.json", "progress.csv", "evaluation.json", "monitor/0.monitor.csv"):
-        assert (out / name).is_file(), name
-    assert len(list((out / "checkpoints").glob("model_*_steps.zip"))) >= 1
     run = json.loads((out / "run.json").read_text())
     assert (run["algo"], run["steps"], run["seed"], run["decision_period"]) == (algo, 2000, 1, 10)
     assert run["command"].startswith("dfgym train --no-progress --algo")
-    assert run["evaluation"]["seeds"] == [10_000]
     spec = agents.parse_policy(str(out))
     assert (spec.env_id, spec.decision_period, spec.agent_observation) == (PLANAR, 10, True)
     assert spec.goal_offset == run["goal_offset"] == (algo != "sac")
-    if algo == "ppo-lag":
-        with (out / "progress.csv").open() as f:
-            rows = list(csv.DictReader(f))
-        lambdas = [float(r["lagrangian/lambda"]) for r in rows if r["lagrangian/lambda"]]
-        assert lambdas[-1] == run["lagrangian"]["final_lambda"]
+    # the saved model is the algorithm's, for the observation the recipe's wrappers give
+    model = agents.load_sb3(str(out / "model.zip"), "sac" if algo == "sac" else "ppo")
+    view = AgentObservation(gym.make(PLANAR), goal_offset=run["goal_offset"])
+    assert model.observation_space.shape == view.observation_space.shape
+    # the held-out evaluation is of that model on seed 10 000, capped at 200 control steps:
+    # rerunning it gives the recorded episode
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    assert run["evaluation"]["seeds"] == evaluation["seeds"] == [10_000]
+    again = run_episode(EpisodeTask(PLANAR, spec, seed=10_000, max_steps=200))
+    for key, value in evaluation["episodes"][0].items():
+        if key not in ("seed", "compute_median", "compute_worst") and not (isinstance(value, float) and np.isnan(value)):
+            assert again.metrics[key] == pytest.approx(value, rel=1e-12), key
+    # the training episodes in monitor.csv add up to at most the training's control steps
+    with (out / "monitor" / "0.monitor.csv").open() as f:
+        next(f)  # SB3's JSON header line
+        episodes = list(csv.DictReader(f))
+    assert sum(int(e["l"]) for e in episodes) <= 2000
 
 
 def test_train_cli_errors(capsys, tmp_path):
@@ -272,13 +280,38 @@ def test_the_agents_the_issue_asks_for_are_shipped():
 
 
 @pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_agent_loads_and_runs_an_episode(name):
+def test_shipped_agent_acts_in_evaluation_as_in_its_training_wrappers(name):
+    """The evaluation (SB3Policy holding actions, every control step recorded) and the training
+    stack (make_agent_env: DecisionPeriod, CostPenalty, AgentObservation) are separate code
+    paths: the same model, seed and number of control steps must give the same danger-field cost,
+    end-effector error and final state."""
+    import json
+
+    from dfgym.training import make_agent_env
+
     directory = agents.shipped_agents()[name]
-    assert (directory / "card.md").is_file()
+    run = json.loads((directory / "run.json").read_text())
     spec = agents.parse_policy(name)
-    result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000))
-    assert result.policy == name
-    assert result.metrics["steps"] >= 1 and np.isfinite(result.metrics["danger_field_integral"])
+    decisions = 30
+    steps = decisions * spec.decision_period
+    result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000, max_steps=steps))
+    model = agents.load_sb3(spec.path, spec.algo)
+    env = make_agent_env(spec.env_id, run["decision_period"], goal_offset=run.get("goal_offset", False))
+    obs, _ = env.reset(seed=10_000)
+    cost = 0.0
+    for _ in range(decisions):
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        cost += info["cost"]
+        if terminated or truncated:
+            break
+    env.close()
+    # the same episode length (the planar agents reach the goal within it) and outcome
+    assert result.metrics["steps"] == round(env.unwrapped.time / env.unwrapped.control_dt) <= steps
+    assert result.metrics["success"] == float(info["is_success"])
+    assert result.metrics["danger_field_integral"] == pytest.approx(cost, rel=1e-9)
+    assert result.metrics["final_error"] == pytest.approx(info["task_error"], rel=1e-12)
+    assert result.metrics["min_distance"] == pytest.approx(min(result.series["min_distance"].min(), np.inf))
 
 
 def test_corrupt_run_directory_is_rejected(tmp_path):
