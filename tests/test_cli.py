@@ -72,8 +72,13 @@ def test_two_episodes_reproducible_across_runs_and_jobs(tmp_path, capsys):
     assert len(lines) == 3 and lines[1].startswith(f"{ENV},passivity,3,40.0,")
     for name in ("episodes.csv", "aggregate.csv", "results.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
-    for name in ("timing.csv", "table.md", "PlanarReach-v0.png"):
-        assert (tmp_path / "a" / name).stat().st_size > 0
+    # the non-reproducible outputs: one timing row per episode, a table naming both policies, a PNG
+    timing = (tmp_path / "a" / "timing.csv").read_text().splitlines()
+    assert len(timing) == 3 and all(row.startswith(f"{ENV},") for row in timing[1:])
+    assert {row.split(",")[1] for row in timing[1:]} == {"passivity", "random"}
+    table = (tmp_path / "a" / "table.md").read_text()
+    assert "passivity" in table and "random" in table
+    assert (tmp_path / "a" / "PlanarReach-v0.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_sb3_model_on_flattened_observations(tmp_path, capsys):

@@ -59,8 +59,10 @@ SLACK_ERROR = 3e-4  # J
 FORCE_AMPLITUDE = 4.0  # N, bound of each component of the random tip force
 FORCE_SECONDS = 10.0  # s of the external-force run: (13) holds for every t >= t0
 # The position/velocity loops of Fig. 4 track a reference clipped to the speed limits; the
-# measured speed may exceed the reference by the loop's tracking error. Allowed: 1 % of qd_max
-# (measured peak: 28 % of qd_max on joint 1).
+# measured speed may exceed the reference by the loop's tracking error. Allowed: 1 % of qd_max.
+# This bound does not bind in the cycle (measured peak: 28 % of qd_max on joint 1): it says the
+# controller keeps far from the limits. That the clipping itself works, and what the loop's
+# overshoot is when the limit binds (4 %), is tests/test_limits.py's.
 SPEED_TOLERANCE = 0.01
 
 
