@@ -126,6 +126,14 @@ def test_pfl_known_contact_speed():
     assert slow.violation_steps == 0 and slow.worst_ratio == pytest.approx(0.3 / 0.40743, abs=1e-4)
 
 
+def test_pfl_violation_boundary_is_the_limit_itself():
+    # chest against m_R = 35.8 kg by hand: mu = 40 * 35.8 / 75.8, v_max = 2 * 140 / sqrt(mu * 25000)
+    v_max = 280.0 / math.sqrt(40 * 35.8 / 75.8 * 25000.0)
+    result = metrics.pfl_check([1, 2, 3], ["chest"] * 3, [0.999 * v_max, 1.001 * v_max, 1.01 * v_max], 35.8)
+    assert result.violation_steps == 2
+    assert result.worst_ratio == pytest.approx(1.01, rel=1e-12)
+
+
 def test_pfl_head_contact_always_violates():
     result = metrics.pfl_check([3, 3, 5], ["skull/forehead", "chest", "face"], [0.0, 0.1, 0.0], m_r=35.8)
     assert result.head_contacts == 2 and result.violation_steps == 2

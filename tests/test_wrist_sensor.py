@@ -53,7 +53,7 @@ def _top_of_tool(base):
     return 0.5 * (lo[:2] + hi[:2]), hi[2], hi[:2] - lo[:2]
 
 
-def _load_run(offset_fraction: float):
+def _load_run(offset_fraction: float, push=(0.0, 0.0, 0.0)):
     env = gym.make("dfgym/IRB140Cycle-v0", **ABSENT)
     obs, info = env.reset(seed=0)
     base = env.unwrapped
@@ -80,6 +80,9 @@ def _load_run(offset_fraction: float):
     p.changeDynamics(load, -1, lateralFriction=1.0, physicsClientId=cid)
     rows = []
     for _ in range(SETTLE + MEASURE):
+        # a known horizontal push on the box (below friction's limit): the tool then holds it too
+        com, _ = p.getBasePositionAndOrientation(load, physicsClientId=cid)
+        p.applyExternalForce(load, -1, list(push), com, p.WORLD_FRAME, physicsClientId=cid)
         obs, _, _, _, info = env.step(hold)
         recorder.step(obs, info, 0.0)
         states.append(obs)
@@ -91,13 +94,14 @@ def _load_run(offset_fraction: float):
                          q=obs["q"].copy(), qd=obs["qd"].copy(), others=others, links=links))
     record = recorder.record()
     result = dict(free=np.array(free), rows=rows[SETTLE:], record=record, states=states, base=base,
-                  policy=policy, offset=position[0] - centre[0])
+                  policy=policy, offset=position[0] - centre[0], push=np.array(push))
     return env, result
 
 
-@pytest.fixture(scope="module", params=[0.0, 0.4], ids=["on-axis", "off-axis"])
+@pytest.fixture(scope="module", params=[(0.0,), (0.4,), (0.0, (2.0, -1.5, 0.0))],
+                ids=["on-axis", "off-axis", "pushed"])
 def load_run(request):
-    env, result = _load_run(request.param)
+    env, result = _load_run(*request.param)
     yield result
     env.close()
 
@@ -110,7 +114,7 @@ def test_force_is_the_weight_and_torque_is_r_cross_f(load_run):
     base = load_run["base"]
     model = base.robot_model
     g = np.array(GRAVITY)
-    weight = MASS * g  # the load pushes the tool down with its weight
+    weight = MASS * g + load_run["push"]  # the load pushes the tool with its weight (and the push)
     for row in load_run["rows"]:
         # the box rests on the tool only (nothing else holds it), and has come to rest
         assert row["others"] and set(row["others"]) == {base.arm.body}, row["others"]
@@ -118,15 +122,21 @@ def test_force_is_the_weight_and_torque_is_r_cross_f(load_run):
         assert row["speed"] < 1e-3 and np.abs(row["qd"]).max() < 1e-2
         np.testing.assert_allclose(row["wrench"][:3], weight, rtol=0, atol=1e-2 * MASS * 9.81)
         lever = row["com"] - _flange(model, row["q"])
-        np.testing.assert_allclose(row["wrench"][3:], np.cross(lever, weight), rtol=0, atol=2e-3)
+        expected = np.cross(lever, weight)
+        # With the horizontal push, friction carries load and PyBullet's reported contact points and
+        # forces close the moment balance to about 10 % only (measured 3.4e-3 of 3.4e-2 N m); a
+        # torque about the flange link's centre of mass, 5 mm off the flange, is off by 1.2e-2.
+        slack = 0.15 * np.linalg.norm(np.cross(lever, load_run["push"]))
+        np.testing.assert_allclose(row["wrench"][3:], expected, rtol=0, atol=2e-3 + slack)
     print(f"\nload offset {load_run['offset']:.4f} m: wrench {np.round(load_run['rows'][-1]['wrench'], 4)}")
 
 
 def test_torque_is_not_trivially_zero_off_axis(load_run):
-    if load_run["offset"] == 0.0:
+    if load_run["offset"] == 0.0 and not load_run["push"].any():
         return  # the on-axis load has r parallel to F: its torque is zero by construction
     torque = load_run["rows"][-1]["wrench"][3:]
-    assert np.linalg.norm(torque) > 0.2 * MASS * 9.81 * abs(load_run["offset"])
+    lever = load_run["rows"][-1]["com"] - _flange(load_run["base"].robot_model, load_run["rows"][-1]["q"])
+    assert np.linalg.norm(torque) > 0.2 * (MASS * 9.81 * abs(load_run["offset"]) + np.linalg.norm(np.cross(lever, load_run["push"])))
 
 
 def _storage_by_hand(obs, gamma=200.0, k_p=0.5, k_o=1.0, zeta=0.1):
