@@ -80,10 +80,10 @@ def test_same_seed_same_trajectory(env_id):
     env_b.close()
 
 
-def test_different_seeds_differ(env_id):
-    if env_id == "dfgym/IRB140Cycle-v0":
-        return  # the fixed experiment: test_cycle_ignores_the_seed says the opposite of this test
-    env = gym.make(env_id)
+@pytest.mark.parametrize("seeded_env_id", [e for e in dfgym.ENV_IDS if e != "dfgym/IRB140Cycle-v0"])
+def test_different_seeds_differ(seeded_env_id):
+    """(IRB140Cycle-v0, the fixed experiment, is asserted to ignore the seed below.)"""
+    env = gym.make(seeded_env_id)
     a, _ = env.reset(seed=1)
     b, _ = env.reset(seed=2)
     assert not (np.array_equal(a["q"], b["q"]) and np.array_equal(a["goal"], b["goal"]))

@@ -131,9 +131,11 @@ def test_force_is_the_weight_and_torque_is_r_cross_f(load_run):
     print(f"\nload offset {load_run['offset']:.4f} m: wrench {np.round(load_run['rows'][-1]['wrench'], 4)}")
 
 
-def test_torque_is_not_trivially_zero_off_axis(load_run):
+def test_torque_is_zero_on_axis_and_not_trivially_zero_off_it(load_run):
     if load_run["offset"] == 0.0 and not load_run["push"].any():
-        return  # the on-axis load has r parallel to F: its torque is zero by construction
+        # the on-axis load has r parallel to F: no torque (up to the box's placement on the axis)
+        assert np.linalg.norm(load_run["rows"][-1]["wrench"][3:]) < 2e-3
+        return
     torque = load_run["rows"][-1]["wrench"][3:]
     lever = load_run["rows"][-1]["com"] - _flange(load_run["base"].robot_model, load_run["rows"][-1]["q"])
     assert np.linalg.norm(torque) > 0.2 * (MASS * 9.81 * abs(load_run["offset"]) + np.linalg.norm(np.cross(lever, load_run["push"])))
