@@ -1,0 +1,66 @@
+"""Mutation check of the oracle tests (issue 16): apply each one-line mutation to the package,
+run the tests meant to catch it, restore the file. Not collected by pytest (no test_ prefix).
+
+    python tests/mutations.py [INDEX ...]
+
+Prints CAUGHT or MISSED per mutation and the failing tests. Restores every file in a finally
+block; run it on a clean work tree (git status shows what is left if it is interrupted).
+"""
+import pathlib, subprocess, sys, json
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+R, W, L, M = "tests/test_recorder.py", "tests/test_wrist_sensor.py", "tests/test_limits.py", "tests/test_metrics.py"
+MUTATIONS = [
+    ("recorder: contact speed uses the slower of before/after", "dfgym/recorder.py", "float(max(speeds))", "float(min(speeds))", [R]),
+    ("recorder: point velocity w x r sign flipped", "dfgym/recorder.py", "return v + np.cross(omega, point - com)", "return v - np.cross(omega, point - com)", [R]),
+    ("recorder: contact torque friction sign flipped", "dfgym/recorder.py", "force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11])", "force = c[9] * np.asarray(c[7]) - c[10] * np.asarray(c[11])", [R]),
+    ("recorder: contact torque normal force x1.05", "dfgym/recorder.py", "force = c[9] * np.asarray(c[7]) +", "force = 1.05 * c[9] * np.asarray(c[7]) +", [R]),
+    ("recorder: contact torque about the COM frame (the fixed bug)", "dfgym/recorder.py", "origin, orientation = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=cid)[4:6]", "origin, orientation = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=cid)[0:2]", [R]),
+    ("recorder: stale link states (the fixed bug)", "dfgym/recorder.py", "computeLinkVelocity=1, computeForwardKinematics=1,", "computeLinkVelocity=1, computeForwardKinematics=0,", [R]),
+    ("recorder: robot speed from segment starts only", "dfgym/recorder.py", "np.concatenate([kin.ja @ qd, kin.jb @ qd])", "np.concatenate([kin.ja @ qd, kin.ja @ qd])", [R]),
+    ("recorder: no distance beyond the cap", "dfgym/recorder.py", "return self._env.world.min_distance(self._body, self._human_ids, SEPARATION_CAP)", "return env_distance", [R]),
+    ("recorder: distance beyond the cap + 1 cm", "dfgym/recorder.py", "return self._env.world.min_distance(self._body, self._human_ids, SEPARATION_CAP)", "return self._env.world.min_distance(self._body, self._human_ids, SEPARATION_CAP) + 0.01", [R]),
+    ("recorder: m_R without the first link", "dfgym/recorder.py", "for j in range(1, robot_model.model.njoints)", "for j in range(2, robot_model.model.njoints)", [R]),
+    ("recorder: m_R = M instead of M/2", "dfgym/recorder.py", "m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD)", "m_r=robot_effective_mass(2 * moving_mass(self._model), PAYLOAD)", [R]),
+    ("recorder: power J^T h without the torque rows", "dfgym/recorder.py", 't_ext = kin.ee_jacobian.T @ obs["wrench"]', 't_ext = kin.ee_jacobian[:3].T @ obs["wrench"][:3]', [W]),
+    ("sensor: torque r x F order swapped (sign)", "dfgym/envs/irb140.py", "wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)", "wrench[3:] += np.cross(force, np.asarray(c[5]) - flange)", [W]),
+    ("sensor: torque about the link COM, not the flange", "dfgym/envs/irb140.py", "physicsClientId=self._cid)[4])", "physicsClientId=self._cid)[0])", [W]),
+    ("sensor: force x0.95", "dfgym/envs/irb140.py", "wrench[:3] += force", "wrench[:3] += 0.95 * force", [W]),
+    ("sensor: torque offset +0.01 N m", "dfgym/envs/irb140.py", "wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)", "wrench[3:] += np.cross(np.asarray(c[5]) - flange, force) + 0.01", [W]),
+    ("iso: transient factor 2.1", "dfgym/iso15066.py", "TRANSIENT_FACTOR = 2.0", "TRANSIENT_FACTOR = 2.1", [M, R]),
+    ("iso: thighs/knees F_max 210", "dfgym/iso15066.py", '"thighs/knees": _region(220,', '"thighs/knees": _region(210,', [M, R]),
+    ("iso: lower legs k 50 N/mm", "dfgym/iso15066.py", '"lower legs": _region(130, 220, 60, 75)', '"lower legs": _region(130, 220, 50, 75)', [M]),
+    ("iso: S_r = 2 v T_r", "dfgym/iso15066.py", "s_r = v_r * params.t_r", "s_r = 2.0 * v_r * params.t_r", [R]),
+    ("metrics: pfl ratio / 1.1", "dfgym/metrics.py", "ratios = speeds[~head] / v_max[~head]", "ratios = speeds[~head] / (1.1 * v_max[~head])", [R]),
+    ("metrics: violation at 1.05 v_max", "dfgym/metrics.py", "violating = head | (speeds > v_max)", "violating = head | (speeds > 1.05 * v_max)", [R, M]),
+    ("metrics: SSM counts d <= S_p + 2 cm", "dfgym/metrics.py", "np.count_nonzero(d < protective_separation(v, params))", "np.count_nonzero(d < protective_separation(v, params) + 0.02)", [R]),
+    ("metrics: passivity slack trapezoid 0.5 -> 0.6", "dfgym/metrics.py", "work = np.concatenate([[0.0], np.cumsum(0.5 * dt", "work = np.concatenate([[0.0], np.cumsum(0.6 * dt", [W]),
+    ("firas: threshold 0.9 SDF_t", "dfgym/policies/firas.py", "excess = np.maximum(field.sdf - sdf_threshold, 0.0)", "excess = np.maximum(field.sdf - 0.9 * sdf_threshold, 0.0)", ["tests/test_policies.py::test_firas_command_is_eq17_by_quadrature"]),
+    ("firas: gradient factor 2 -> 1", "dfgym/policies/firas.py", "return float(excess @ excess), 2.0 * excess @ field.grad_sdf", "return float(excess @ excess), 1.0 * excess @ field.grad_sdf", ["tests/test_policies.py::test_firas_command_is_eq17_by_quadrature"]),
+    ("passivity: beta from SDF instead of DDF", "dfgym/policies/passivity.py", "beta = self.beta.factor * (ones @ field.ddf)", "beta = self.beta.factor * (ones @ field.sdf)", ["tests/test_policies.py::test_acceleration_command_is_eq20"]),
+    ("passivity: alpha factor x1.1", "dfgym/policies/passivity.py", "alpha = self.alpha.factor * (ones @ field.sdf)", "alpha = 1.1 * self.alpha.factor * (ones @ field.sdf)", ["tests/test_policies.py::test_acceleration_command_is_eq20"]),
+    ("lagrangian: new lambda not sent to the envs", "dfgym/lagrangian.py", '        self.training_env.env_method("set_cost_coef", value)\n        self.logger.record', '        self.logger.record', ["tests/test_training.py::test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost"]),
+    ("lagrangian: penalty uses half the coefficient", "dfgym/wrappers.py", 'reward - self.cost_coef * info["cost"]', 'reward - 0.5 * self.cost_coef * info["cost"]', ["tests/test_training.py::test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost"]),
+    ("irb140: speed clip at 1.1 qd_max", "dfgym/envs/irb140.py", "qd_ref = np.clip(self._qd_ref + command * dt, -model.qd_max, model.qd_max)", "qd_ref = np.clip(self._qd_ref + command * dt, -1.1 * model.qd_max, 1.1 * model.qd_max)", [L]),
+    ("irb140: no position clip", "dfgym/envs/irb140.py", "self._q_ref = np.clip(q_ref, model.q_lower, model.q_upper)", "self._q_ref = q_ref", [L]),
+    ("irb140: speed reference kept at the position limit", "dfgym/envs/irb140.py", "self._qd_ref = np.where(at_limit, 0.0, qd_ref)", "self._qd_ref = qd_ref", [L]),
+    ("planar: action clip at +-2", "dfgym/envs/core.py", "self._apply_command(np.clip(action, -1.0, 1.0) * self.action_scale)", "self._apply_command(np.clip(action, -2.0, 2.0) * self.action_scale)", [L]),
+]
+only = sys.argv[1:]
+results = []
+for i, (name, path, old, new, tests) in enumerate(MUTATIONS):
+    if only and str(i) not in only:
+        continue
+    f = ROOT / path
+    text = f.read_text()
+    assert text.count(old) == 1, (name, text.count(old))
+    f.write_text(text.replace(old, new))
+    try:
+        done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests], cwd=ROOT,
+                              capture_output=True, text=True, timeout=900)
+        failed = [l.split(" - ")[0].replace("FAILED ", "") for l in done.stdout.splitlines() if l.startswith("FAILED")]
+        caught = done.returncode != 0
+    finally:
+        f.write_text(text)
+    results.append((name, caught, failed))
+    print(f"{'CAUGHT' if caught else 'MISSED'} | {name} | {', '.join(failed)}", flush=True)
+subprocess.run(["git", "status", "--short"], cwd=ROOT)
