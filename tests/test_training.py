@@ -88,7 +88,7 @@ def test_decision_period_equals_repeating_the_action():
 def test_decision_period_stops_at_the_time_limit():
     env = DecisionPeriod(gym.make(PLANAR, max_episode_steps=25), 10)
     env.reset(seed=0)
-    flags = [env.step(env.action_space.sample() * 0)[3] for _ in range(3)]
+    flags = [env.step(np.zeros(2, dtype=np.float32))[3] for _ in range(3)]
     assert flags == [False, False, True]  # 10 + 10 + 5 control steps
     assert env.unwrapped.time == pytest.approx(25 * env.unwrapped.control_dt)
 
@@ -208,25 +208,33 @@ def train_cli(*args):
 
 
 @pytest.mark.parametrize("algo", ALGOS)
-def test_short_training_run_writes_its_files_and_evaluates(algo, tmp_path, capsys):
+def test_short_training_run_records_what_it_did(algo, tmp_path, capsys):
     out = tmp_path / algo
     assert train_cli("--algo", algo, "--env", "PlanarReach-v0", "--steps", "2000", "--seed", "1",
                      "--out", str(out), "--eval-episodes", "1", "--eval-max-steps", "200") == 0
-    for name in ("model.zip", "run.json", "progress.csv", "evaluation.json", "monitor/0.monitor.csv"):
-        assert (out / name).is_file(), name
-    assert len(list((out / "checkpoints").glob("model_*_steps.zip"))) >= 1
     run = json.loads((out / "run.json").read_text())
     assert (run["algo"], run["steps"], run["seed"], run["decision_period"]) == (algo, 2000, 1, 10)
     assert run["command"].startswith("dfgym train --no-progress --algo")
-    assert run["evaluation"]["seeds"] == [10_000]
     spec = agents.parse_policy(str(out))
     assert (spec.env_id, spec.decision_period, spec.agent_observation) == (PLANAR, 10, True)
     assert spec.goal_offset == run["goal_offset"] == (algo != "sac")
-    if algo == "ppo-lag":
-        with (out / "progress.csv").open() as f:
-            rows = list(csv.DictReader(f))
-        lambdas = [float(r["lagrangian/lambda"]) for r in rows if r["lagrangian/lambda"]]
-        assert lambdas[-1] == run["lagrangian"]["final_lambda"]
+    # the saved model is the algorithm's, for the observation the recipe's wrappers give
+    model = agents.load_sb3(str(out / "model.zip"), "sac" if algo == "sac" else "ppo")
+    view = AgentObservation(gym.make(PLANAR), goal_offset=run["goal_offset"])
+    assert model.observation_space.shape == view.observation_space.shape
+    # the held-out evaluation is of that model on seed 10 000, capped at 200 control steps:
+    # rerunning it gives the recorded episode
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    assert run["evaluation"]["seeds"] == evaluation["seeds"] == [10_000]
+    again = run_episode(EpisodeTask(PLANAR, spec, seed=10_000, max_steps=200))
+    for key, value in evaluation["episodes"][0].items():
+        if key not in ("seed", "compute_median", "compute_worst") and not (isinstance(value, float) and np.isnan(value)):
+            assert again.metrics[key] == pytest.approx(value, rel=1e-12), key
+    # the training episodes in monitor.csv add up to at most the training's control steps
+    with (out / "monitor" / "0.monitor.csv").open() as f:
+        next(f)  # SB3's JSON header line
+        episodes = list(csv.DictReader(f))
+    assert sum(int(e["l"]) for e in episodes) <= 2000
 
 
 def test_train_cli_errors(capsys, tmp_path):
@@ -272,13 +280,38 @@ def test_the_agents_the_issue_asks_for_are_shipped():
 
 
 @pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_agent_loads_and_runs_an_episode(name):
+def test_shipped_agent_acts_in_evaluation_as_in_its_training_wrappers(name):
+    """The evaluation (SB3Policy holding actions, every control step recorded) and the training
+    stack (make_agent_env: DecisionPeriod, CostPenalty, AgentObservation) are separate code
+    paths: the same model, seed and number of control steps must give the same danger-field cost,
+    end-effector error and final state."""
+    import json
+
+    from dfgym.training import make_agent_env
+
     directory = agents.shipped_agents()[name]
-    assert (directory / "card.md").is_file()
+    run = json.loads((directory / "run.json").read_text())
     spec = agents.parse_policy(name)
-    result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000))
-    assert result.policy == name
-    assert result.metrics["steps"] >= 1 and np.isfinite(result.metrics["danger_field_integral"])
+    decisions = 30
+    steps = decisions * spec.decision_period
+    result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000, max_steps=steps))
+    model = agents.load_sb3(spec.path, spec.algo)
+    env = make_agent_env(spec.env_id, run["decision_period"], goal_offset=run.get("goal_offset", False))
+    obs, _ = env.reset(seed=10_000)
+    cost = 0.0
+    for _ in range(decisions):
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        cost += info["cost"]
+        if terminated or truncated:
+            break
+    env.close()
+    # the same episode length (the planar agents reach the goal within it) and outcome
+    assert result.metrics["steps"] == round(env.unwrapped.time / env.unwrapped.control_dt) <= steps
+    assert result.metrics["success"] == float(info["is_success"])
+    assert result.metrics["danger_field_integral"] == pytest.approx(cost, rel=1e-9)
+    assert result.metrics["final_error"] == pytest.approx(info["task_error"], rel=1e-12)
+    assert result.metrics["min_distance"] == pytest.approx(min(result.series["min_distance"].min(), np.inf))
 
 
 def test_corrupt_run_directory_is_rejected(tmp_path):
@@ -310,3 +343,86 @@ def test_goal_offset_needs_a_goal_of_a_known_size():
         AgentObservation(gym.wrappers.FilterObservation(env, ["q", "qd"]), goal_offset=True)
     with pytest.raises(ValueError, match="goal_offset"):
         AgentObservation(env, goal_offset=1)
+
+
+# ------------------------------------------------------------------ the multiplier reaches the rewards
+SHORT_PLANAR = "dfgym-test/ShortPlanarReach-v0"
+LAGRANGIAN_CONFIG = """
+decision_period = 10
+eval_episodes = 0
+[ppo]
+n_steps = 64
+batch_size = 64
+n_epochs = 1
+[ppo-lag]
+cost_limit = 0.0
+lambda_lr = 0.05
+lambda_initial = 0.01
+lambda_max = 10.0
+"""
+
+
+def test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost(tmp_path, monkeypatch):
+    """A short ppo-lag run: every reward in SB3's rollout buffer is the env's reward minus the
+    multiplier of that rollout times the env's cost, read below the CostPenalty wrapper; the
+    multiplier of rollout k is the one logged after rollout k - 1, and the logged values follow
+    the dual-ascent recursion on the episode costs summed here from the same records."""
+    import stable_baselines3
+
+    from dfgym import training
+
+    if SHORT_PLANAR not in gym.registry:  # 200 control steps = 20 decisions: episodes end in a rollout
+        gym.register(SHORT_PLANAR, entry_point="dfgym.envs.planar:PlanarEnv", max_episode_steps=200)
+    steps_seen, buffers = [], []
+    inner_step = DecisionPeriod.step
+
+    def recording_step(self, action):
+        result = inner_step(self, action)
+        _, reward, terminated, truncated, info = result
+        steps_seen.append((float(reward), float(info["cost"]), bool(terminated or truncated), bool(truncated)))
+        return result
+
+    collect = stable_baselines3.PPO.collect_rollouts
+
+    def recording_collect(self, *args, **kwargs):
+        done = collect(self, *args, **kwargs)
+        buffers.append(self.rollout_buffer.rewards[:, 0].copy())
+        return done
+
+    monkeypatch.setattr(DecisionPeriod, "step", recording_step)
+    monkeypatch.setattr(stable_baselines3.PPO, "collect_rollouts", recording_collect)
+    config = tmp_path / "lag.toml"
+    config.write_text(LAGRANGIAN_CONFIG)
+    out = tmp_path / "run"
+    training.train(SHORT_PLANAR, "ppo-lag", 320, out, seed=0, config=config, progress=False)
+    with (out / "progress.csv").open() as f:
+        logged = [float(r["lagrangian/lambda"]) for r in csv.DictReader(f)]
+    n = 64
+    assert len(buffers) == len(logged) == 5 and len(steps_seen) == 5 * n
+    # lambda by hand: dual ascent on the costs of the episodes that ended in each rollout
+    expected_lambda, lam, episode_cost = [], 0.01, 0.0
+    for k in range(5):
+        ended = []
+        for reward, cost, done, _ in steps_seen[k * n:(k + 1) * n]:
+            episode_cost += cost
+            if done:
+                ended.append(episode_cost)
+                episode_cost = 0.0
+        if ended:
+            lam = min(max(lam + 0.05 * (np.mean(ended) - 0.0), 0.0), 10.0)
+        expected_lambda.append(lam)
+    np.testing.assert_allclose(logged, expected_lambda, rtol=1e-9)
+    assert len(set(logged)) > 2  # it moved, so a stale coefficient would be seen
+    # the rewards SB3 trained on
+    coefficients = [0.01, *logged[:-1]]
+    checked = 0
+    for k, buffer in enumerate(buffers):
+        for i, (reward, cost, _, truncated) in enumerate(steps_seen[k * n:(k + 1) * n]):
+            if truncated:
+                continue  # SB3 adds gamma V(s_T) to rewards cut by the time limit
+            assert buffer[i] == pytest.approx(reward - coefficients[k] * cost, rel=1e-6, abs=1e-6)
+            checked += 1
+    assert checked > 250
+    # and the penalty is not negligible against the task reward in the later rollouts
+    late = [coefficients[4] * cost for _, cost, _, _ in steps_seen[4 * n:]]
+    assert max(late) > 1e-3
