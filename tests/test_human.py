@@ -3,13 +3,15 @@ bodies PyBullet reports, finite differences and the IRB-140 cell's geometry."""
 
 from __future__ import annotations
 
+import cmath
 import math
 
 import numpy as np
 import pybullet as p
 import pytest
 
-from dfgym.sim.human import BODY_NAMES, POINT_NAMES, Human
+from dfgym.sim import skeleton as skeleton_module
+from dfgym.sim.human import BODY_NAMES, POINT_NAMES, Human, _place_capsules
 from dfgym.sim.human_scripts import CELL_RADIUS, SCRIPTS, make_script
 from dfgym.sim.skeleton import KEYPOINT_INDEX, POSE_SIZE, Skeleton, standing_pose
 from dfgym.sim.world import World
@@ -359,3 +361,135 @@ def test_bad_poses_and_sizes(world):
         Human(world, height=0.3)
     with pytest.raises(ValueError, match="floor_z"):
         Skeleton(floor_z=math.nan)
+
+
+# --- the compiled kernels against the formulas they replaced ----------------------------------
+
+def oracle_keypoints(q, height: float = 1.75, floor_z: float = FLOOR_Z) -> list:
+    """The pure-Python kinematics the kernel replaced (works on floats or complex numbers)."""
+    sin, cos = (cmath.sin, cmath.cos) if any(isinstance(v, complex) for v in q) else (
+        math.sin, math.cos)
+    f = {k: v * height for k, v in FRACTION.items()}
+    torso, neck = f["torso"], height - f["head"] - f["shoulder_height"]
+    x, y, heading, pitch = q[0], q[1], q[2], q[3]
+    ch, sh, cp, sp = cos(heading), sin(heading), cos(pitch), sin(pitch)
+    u, fw, left = (sp * ch, sp * sh, cp), (cp * ch, cp * sh, -sp), (-sh, ch, 0.0)
+    z0 = floor_z + f["hip_height"]
+
+    def add(a, s, d):
+        return tuple(a[k] + s * d[k] for k in range(3))
+
+    out = [add((x, y, z0), a, u) for a in
+           (0.0, 0.5 * torso, torso, torso + neck, torso + neck + 0.5 * f["head"])]
+    for side, i in ((1.0, 4), (-1.0, 7)):
+        az, el, eb = q[i], q[i + 1], q[i + 2]
+        ca, sa = cos(az), side * sin(az)
+        plane = tuple(ca * fw[k] + sa * left[k] for k in range(3))
+        shoulder = add(out[2], side * 0.5 * f["shoulder_width"], left)
+        upper = tuple(sin(el) * plane[k] - cos(el) * u[k] for k in range(3))
+        fore = tuple(sin(el + eb) * plane[k] - cos(el + eb) * u[k] for k in range(3))
+        elbow = add(shoulder, f["upper_arm"], upper)
+        wrist = add(elbow, f["forearm"], fore)
+        out += [shoulder, elbow, wrist, add(wrist, 0.5 * f["hand"], fore)]
+    for side, i in ((1.0, 10), (-1.0, 12)):
+        th, kn = q[i], q[i + 1]
+        w = side * 0.5 * f["hip_width"]
+        hip = (x - w * sh, y + w * ch, z0)
+        st, ss = f["thigh"] * sin(th), f["shank"] * sin(th - kn)
+        knee = (hip[0] + st * ch, hip[1] + st * sh, z0 - f["thigh"] * cos(th))
+        ankle = (knee[0] + ss * ch, knee[1] + ss * sh, knee[2] - f["shank"] * cos(th - kn))
+        out += [hip, knee, ankle]
+    return out
+
+
+def test_kernel_matches_the_python_kinematics():
+    skeleton = Skeleton(1.75, FLOOR_Z)
+    rng = np.random.default_rng(11)
+    pairs = ((5, 6), (6, 7), (9, 10), (10, 11), (1, 2), (4, 4))
+    for _ in range(50):
+        pose, rate = random_pose(rng), rng.normal(size=POSE_SIZE)
+        np.testing.assert_allclose(skeleton.keypoints(pose), oracle_keypoints(pose.tolist()),
+                                   rtol=0, atol=1e-12)
+        h = 1e-30
+        kz = np.array(oracle_keypoints([complex(a, h * b) for a, b in zip(pose, rate)]))
+        expected = np.array([(kz[i] + kz[j]) / 2 for i, j in pairs])
+        points, velocities = skeleton.points_and_velocities(pose, rate)
+        np.testing.assert_allclose(points, expected.real, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(velocities, expected.imag / h, rtol=0, atol=1e-12)
+        motion = skeleton.motion(pose, rate)
+        np.testing.assert_allclose(motion[1, :19], kz.imag / h, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("move", ["update", "set_pose"])
+def test_capsule_ends_and_radii_are_the_bodies_in_pybullet(world, move):
+    human = Human(world, height=1.68, floor_z=FLOOR_Z)
+    assert human.capsule_ends.shape == (14, 2, 3) and human.capsule_radii.shape == (14,)
+    assert human.capsule_ends.dtype == human.capsule_radii.dtype == np.float64
+    assert human.capsule_ends.flags.c_contiguous
+    ends_array = human.capsule_ends
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        pose = random_pose(rng)
+        if move == "update":
+            human.update(pose, rng.normal(size=POSE_SIZE))
+        else:
+            human.set_pose(pose)
+        assert human.capsule_ends is ends_array  # rewritten in place
+        for n, body in enumerate(human.body_ids):
+            centre, axis, length, radius = capsule(world, body)
+            assert human.capsule_radii[n] == radius
+            a, b = human.capsule_ends[n]
+            pb = sorted((centre - 0.5 * length * axis, centre + 0.5 * length * axis),
+                        key=lambda v: float(v @ (b - a)))
+            np.testing.assert_allclose(a, pb[0], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(b, pb[1], rtol=0, atol=1e-12)
+        kp = human.skeleton.keypoints(pose)
+        np.testing.assert_array_equal(human.capsule_ends[BODY_NAMES.index("head")],
+                                      [kp[KEYPOINT_INDEX["head_centre"]]] * 2)
+        np.testing.assert_array_equal(human.capsule_ends[BODY_NAMES.index("left_forearm")],
+                                      kp[[KEYPOINT_INDEX["left_elbow"],
+                                          KEYPOINT_INDEX["left_wrist"]]])
+
+
+def test_update_returns_the_points_and_their_velocities(world):
+    human = Human(world, floor_z=FLOOR_Z)
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        pose, rate = random_pose(rng), rng.normal(size=POSE_SIZE)
+        points, velocities = human.update(pose, rate)
+        expected = human.points_and_velocities(pose, rate)
+        np.testing.assert_array_equal(points, expected[0])
+        np.testing.assert_array_equal(velocities, expected[1])
+        fd = (human.points(pose + FD_STEP * rate) - human.points(pose - FD_STEP * rate)) / (
+            2 * FD_STEP)
+        np.testing.assert_allclose(velocities, fd, atol=FD_ATOL)
+
+
+def test_inputs_are_normalised_to_one_kernel_signature(world):
+    human = Human(world, floor_z=FLOOR_Z)
+    pose = random_pose(np.random.default_rng(2))
+    readonly = pose.copy()
+    readonly.flags.writeable = False
+    strided = np.repeat(pose, 2)[::2]
+    expected = human.update(pose, pose)
+    for variant in (pose.tolist(), tuple(pose), readonly, strided):
+        for got, want in zip(human.update(variant, variant), expected):
+            np.testing.assert_array_equal(got, want)
+    integers = np.arange(POSE_SIZE)
+    np.testing.assert_array_equal(human.points(integers), human.points(integers * 1.0))
+    assert len(skeleton_module._motion.signatures) == 1
+    assert len(_place_capsules.signatures) == 1
+
+
+def test_non_finite_poses_name_the_argument(world):
+    human = Human(world)
+    bad = np.zeros(POSE_SIZE)
+    bad[5] = np.inf
+    with pytest.raises(ValueError, match="pose must be"):
+        human.update(bad, np.zeros(POSE_SIZE))
+    with pytest.raises(ValueError, match="pose_dot must be"):
+        human.update(np.zeros(POSE_SIZE), bad)
+    with pytest.raises(ValueError, match="pose must be"):
+        human.set_pose([0.0] * 13 + [math.nan])
+    with pytest.raises(ValueError, match="pose must be"):
+        human.skeleton.keypoints(np.zeros(POSE_SIZE, dtype=bool))

@@ -3,20 +3,27 @@
 Fourteen static bodies (mass 0: they collide with the robot but physics never moves them),
 one per segment of the :mod:`~dfgym.sim.skeleton` (BODY_NAMES). Each capsule's axis runs
 between two keypoints of the skeleton; the head and the hands are spheres centred on their
-keypoints. Separate bodies rather than one multibody: moving 14 bodies costs about 8 us
-(0.55 us each), a 13-link multibody 5 us but it then needs relative joint quaternions, link
-masses for Featherstone, and (body, link) pairs to name regions.
+keypoints. Separate bodies rather than one multibody: moving 14 bodies costs about 6 us
+(0.4 us each, with the client id passed positionally; through the BulletClient's keyword
+0.55 us), a 13-link multibody 5 us but it then needs relative joint quaternions, link masses
+for Featherstone, and (body, link) pairs to name regions.
+
+Per step, :meth:`Human.update` evaluates the skeleton once (one compiled kernel: keypoints,
+points, velocities), places the capsules (a second kernel: cap centres, centres, quaternions)
+and makes the 14 PyBullet calls; :attr:`Human.capsule_ends` and :attr:`Human.capsule_radii`
+give the same geometry for analytic distances.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
+import pybullet
 
-from dfgym.sim.skeleton import (KEYPOINT_INDEX, POINT_NAMES, REFERENCE_HEIGHT, Skeleton,
-                                check_pose, standing_pose)
+from dfgym._jit import njit
+from dfgym.sim.skeleton import (KEYPOINT_INDEX, N_KEYPOINTS, POINT_NAMES, REFERENCE_HEIGHT,
+                                Skeleton, standing_pose)
 from dfgym.sim.world import World
 
 __all__ = ["BODY_NAMES", "BODY_REGIONS", "Human", "POINT_NAMES"]
@@ -53,15 +60,14 @@ BODY_REGIONS = {
     "thigh": "thighs/knees", "shin": "lower legs",
 }
 
-_IDENTITY = (0.0, 0.0, 0.0, 1.0)
-
 
 class Human:
     """A human of height ``height`` (m) standing on the floor z = ``floor_z`` of ``world``.
 
-    Created at ``pose`` (default: upright at the origin); move it with :meth:`set_pose`
-    before stepping the world. Attributes: ``body_ids`` (in BODY_NAMES order), ``regions``
-    (body id -> ISO/TS 15066 region of BODY_REGIONS), ``skeleton`` (its kinematics).
+    Created at ``pose`` (default: upright at the origin); move it with :meth:`update` (or
+    :meth:`set_pose`) before stepping the world. Attributes: ``body_ids`` (in BODY_NAMES
+    order), ``regions`` (body id -> ISO/TS 15066 region of BODY_REGIONS), ``skeleton`` (its
+    kinematics), ``capsule_ends`` and ``capsule_radii`` (the collision geometry in the world).
     """
 
     def __init__(self, world: World, height: float = REFERENCE_HEIGHT, floor_z: float = 0.0,
@@ -69,44 +75,47 @@ class Human:
         self.skeleton = Skeleton(height, floor_z)
         dims = self.skeleton.dims
         kp = self.skeleton.keypoints(standing_pose())
-        ids, regions, segments = [], {}, []
+        ids, regions, pairs, radii, inverse_lengths = [], {}, [], [], []
         for kind, a, b, rgba in _BODIES.values():
             ia, ib = KEYPOINT_INDEX[a], KEYPOINT_INDEX[b]
             radius = dims.radius(kind)
             if ia == ib:
                 body = world.create_sphere(radius, kp[ia].tolist(), rgba=rgba)
-                inverse_length = 0.0
+                inverse_lengths.append(0.0)
             else:
                 length = float(np.linalg.norm(kp[ib] - kp[ia]))
                 body = world.create_capsule(radius, length, kp[ia].tolist(), rgba=rgba)
-                inverse_length = 1.0 / length
+                inverse_lengths.append(1.0 / length)
             ids.append(body)
             regions[body] = BODY_REGIONS[kind]
-            segments.append((body, ia, ib, inverse_length))
+            pairs.append((ia, ib))
+            radii.append(radius)
         self.body_ids: tuple[int, ...] = tuple(ids)
         self.regions: dict[int, str] = regions
-        self._segments = tuple(segments)
-        self._reset = world.client.resetBasePositionAndOrientation
+        #: (14,) radius (m) of each body, BODY_NAMES order
+        self.capsule_radii: np.ndarray = np.array(radii)
+        #: (14, 2, 3) world positions of both cap centres of each body (a sphere's centre
+        #: twice), BODY_NAMES order, C-contiguous float64, rewritten in place by every move
+        self.capsule_ends: np.ndarray = np.zeros((len(ids), 2, 3))
+        self._pairs = np.array(pairs, dtype=np.int64)
+        self._inverse_lengths = np.array(inverse_lengths)
+        self._positions = np.zeros((len(ids), 3))
+        self._orientations = np.zeros((len(ids), 4))
+        self._reset = pybullet.resetBasePositionAndOrientation
+        self._client = world.id
         self.set_pose(standing_pose() if pose is None else pose)
+
+    def update(self, pose: Sequence[float], pose_dot: Sequence[float]
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """Move every body to ``pose``; the (6, 3) positions and velocities of the POINT_NAMES
+        for the pose rate ``pose_dot`` (exact, complex step). One call per env step."""
+        motion = self.skeleton.motion(pose, pose_dot)
+        self._place(motion[0])
+        return motion[0, N_KEYPOINTS:], motion[1, N_KEYPOINTS:]
 
     def set_pose(self, pose: Sequence[float]) -> None:
         """Move every body to ``pose`` (POSE_NAMES layout)."""
-        q = check_pose(pose)
-        kp = self.skeleton.keypoint_tuples(q)
-        reset = self._reset
-        for body, ia, ib, inverse_length in self._segments:
-            pa, pb = kp[ia], kp[ib]
-            if ia == ib:
-                reset(body, pa, _IDENTITY)
-                continue
-            # rotation taking +z to the axis; a capsule is symmetric, so use the upward axis
-            dx, dy, dz = ((pb[0] - pa[0]) * inverse_length, (pb[1] - pa[1]) * inverse_length,
-                          (pb[2] - pa[2]) * inverse_length)
-            if dz < 0.0:
-                dx, dy, dz = -dx, -dy, -dz
-            n = 1.0 / math.sqrt(2.0 + 2.0 * dz)
-            reset(body, ((pa[0] + pb[0]) * 0.5, (pa[1] + pb[1]) * 0.5, (pa[2] + pb[2]) * 0.5),
-                  (-dy * n, dx * n, 0.0, (1.0 + dz) * n))
+        self._place(self.skeleton.motion(pose)[0])
 
     def points(self, pose: Sequence[float]) -> np.ndarray:
         """(6, 3) world positions of the POINT_NAMES at ``pose``."""
@@ -116,3 +125,37 @@ class Human:
                               ) -> tuple[np.ndarray, np.ndarray]:
         """(6, 3) positions and (6, 3) velocities of the POINT_NAMES (exact, complex step)."""
         return self.skeleton.points_and_velocities(pose, pose_dot)
+
+    def _place(self, positions: np.ndarray) -> None:
+        """Place the bodies for the (25, 3) keypoint and point positions of Skeleton.motion."""
+        _place_capsules(positions, self._pairs, self._inverse_lengths, self.capsule_ends,
+                        self._positions, self._orientations)
+        reset, client = self._reset, self._client
+        for body, position, orientation in zip(self.body_ids, self._positions.tolist(),
+                                               self._orientations.tolist()):
+            reset(body, position, orientation, client)
+
+
+@njit
+def _place_capsules(keypoints, pairs, inverse_lengths, ends, positions, orientations):
+    """Cap centres, centre and orientation (quaternion x, y, z, w) of each body.
+
+    A capsule's local z axis is turned onto its keypoint axis by the shortest rotation from +z
+    to the upward direction of that axis (a capsule is symmetric); spheres keep the identity.
+    """
+    for n in range(pairs.shape[0]):
+        ia, ib = pairs[n, 0], pairs[n, 1]
+        for c in range(3):
+            ends[n, 0, c], ends[n, 1, c] = keypoints[ia, c], keypoints[ib, c]
+            positions[n, c] = (keypoints[ia, c] + keypoints[ib, c]) * 0.5
+        w = inverse_lengths[n]
+        dx = (keypoints[ib, 0] - keypoints[ia, 0]) * w
+        dy = (keypoints[ib, 1] - keypoints[ia, 1]) * w
+        dz = (keypoints[ib, 2] - keypoints[ia, 2]) * w
+        if ia == ib:
+            dz = 1.0  # the identity
+        elif dz < 0.0:
+            dx, dy, dz = -dx, -dy, -dz
+        r = 1.0 / np.sqrt(2.0 + 2.0 * dz)
+        orientations[n, 0], orientations[n, 1] = -dy * r, dx * r
+        orientations[n, 2], orientations[n, 3] = 0.0, (1.0 + dz) * r

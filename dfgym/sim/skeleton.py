@@ -16,19 +16,22 @@ Pose vector (``POSE_NAMES``, 14 floats, SI units, radians):
   Per leg (left, then right): hip: thigh flexion from vertical, > 0 forwards; knee: flexion,
   > 0 swings the shank backwards.
 
-The kinematics is plain Python arithmetic (a few microseconds; NumPy's per-call overhead on
-3-vectors costs ten times more) and uses only sums, products, sin and cos, so that it is
-analytic in the pose: velocities come from complex-step differentiation.
+One compiled kernel (``Skeleton.motion``) evaluates the pose: all keypoints, the six points,
+and their velocities for a pose rate, with complex-step differentiation inside the kernel
+(the kinematics uses only sums, products, sin and cos, so it is analytic in the pose). Poses
+are normalised at the boundary to C-contiguous float64 arrays, so the kernel has one signature;
+it checks finiteness itself.
 """
 
 from __future__ import annotations
 
-import cmath
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from dfgym._jit import njit
 
 POSE_NAMES = (
     "x", "y", "heading", "torso_pitch",
@@ -73,9 +76,11 @@ RADII = {
     "forearm": 0.033, "hand": 0.043, "thigh": 0.08, "shin": 0.05,
 }
 
+N_KEYPOINTS = len(KEYPOINT_NAMES)
+_POINT_PAIRS = np.array(POINT_KEYPOINTS)
 _COMPLEX_STEP = 1e-30
-
-Trig = Callable[[complex], complex]
+_F64 = np.dtype(np.float64)
+_ZERO_RATE = np.zeros(POSE_SIZE)
 
 
 @dataclass(frozen=True)
@@ -106,19 +111,6 @@ def standing_pose(x: float = 0.0, y: float = 0.0, heading: float = 0.0) -> np.nd
     return pose
 
 
-def check_pose(pose: Sequence[float], name: str = "pose") -> list[float]:
-    """Return ``pose`` as a list of POSE_SIZE finite floats, or raise ValueError naming it."""
-    try:
-        a = pose if isinstance(pose, np.ndarray) else np.asarray(pose, dtype=np.float64)
-        ok = a.shape == (POSE_SIZE,) and a.dtype.kind in "fiu"
-    except (TypeError, ValueError):
-        ok = False
-    values = a.tolist() if ok else []
-    if not (ok and math.isfinite(sum(values))):
-        raise ValueError(f"{name} must be {POSE_SIZE} finite floats {POSE_NAMES}, got {pose!r}")
-    return values
-
-
 class Skeleton:
     """Forward kinematics for one body size standing on a floor at height ``floor_z``."""
 
@@ -127,87 +119,142 @@ class Skeleton:
             raise ValueError(f"floor_z must be finite, got {floor_z!r}")
         self.dims = d = Dimensions(float(height))
         self.floor_z = float(floor_z)
-        self._hip_z = self.floor_z + FRACTIONS["hip_height"] * d.height
-        self._torso = d.length("torso")
-        self._neck = d.length("neck")
-        self._half_head = 0.5 * d.length("head")
-        self._upper_arm = d.length("upper_arm")
-        self._forearm = d.length("forearm")
-        self._half_hand = 0.5 * d.length("hand")
-        self._thigh = d.length("thigh")
-        self._shank = d.length("shank")
-        self._half_shoulders = 0.5 * d.length("shoulder_width")
-        self._half_hips = 0.5 * d.length("hip_width")
+        # the kernel's parameters, in the order _motion reads them
+        self._lengths = np.array([
+            self.floor_z + FRACTIONS["hip_height"] * d.height, d.length("torso"),
+            d.length("neck"), 0.5 * d.length("head"), d.length("upper_arm"),
+            d.length("forearm"), 0.5 * d.length("hand"), d.length("thigh"), d.length("shank"),
+            0.5 * d.length("shoulder_width"), 0.5 * d.length("hip_width")])
+
+    def motion(self, pose: Sequence[float], pose_dot: Sequence[float] | None = None
+               ) -> np.ndarray:
+        """(2, 25, 3): positions [0] and velocities [1] of the 19 KEYPOINT_NAMES, then of the 6
+        POINT_NAMES, at ``pose`` moving at the pose rate ``pose_dot`` (default: at rest).
+
+        Complex-step differentiation in the kernel: f(pose + i h pose_dot) = f + i h J pose_dot
+        + O(h^2) with h = 1e-30, so the imaginary part over h is J pose_dot to rounding error
+        (no subtraction, no truncation error) and the real part is f.
+        """
+        q = _as_pose(pose, "pose")
+        qd = _ZERO_RATE if pose_dot is None else _as_pose(pose_dot, "pose_dot")
+        out = np.empty((2, N_KEYPOINTS + len(POINT_NAMES), 3))
+        bad = _motion(q, qd, self._lengths, out)
+        if bad:
+            raise _pose_error(*((pose, "pose") if bad == 1 else (pose_dot, "pose_dot")))
+        return out
 
     def keypoints(self, pose: Sequence[float]) -> np.ndarray:
         """(19, 3) world positions of KEYPOINT_NAMES at ``pose``."""
-        return np.array(self.keypoint_tuples(check_pose(pose)))
-
-    def keypoint_tuples(self, q: list[float]) -> list[tuple[float, float, float]]:
-        """The keypoints as 3-tuples, for a pose already checked by :func:`check_pose`."""
-        return self._upper_body(q, math.sin, math.cos) + self._legs(q, math.sin, math.cos)
+        return self.motion(pose)[0, :N_KEYPOINTS]
 
     def points(self, pose: Sequence[float]) -> np.ndarray:
         """(6, 3) positions of the POINT_NAMES at ``pose``."""
-        kp = self._upper_body(check_pose(pose), math.sin, math.cos)
-        return np.array(_midpoints(kp))
+        return self.motion(pose)[0, N_KEYPOINTS:]
 
     def points_and_velocities(self, pose: Sequence[float], pose_dot: Sequence[float]
                               ) -> tuple[np.ndarray, np.ndarray]:
-        """(6, 3) positions of the POINT_NAMES and (6, 3) velocities for the pose rate pose_dot.
-
-        Complex-step differentiation: f(pose + i h pose_dot) = f + i h J pose_dot + O(h^2)
-        with h = 1e-30, so the imaginary part over h is J pose_dot to rounding error (no
-        subtraction, no truncation error) and the real part is f exactly.
-        """
-        q, qd = check_pose(pose), check_pose(pose_dot, "pose_dot")
-        z = [a + 1j * _COMPLEX_STEP * b for a, b in zip(q, qd)]
-        pz = np.array(_midpoints(self._upper_body(z, cmath.sin, cmath.cos)))
-        return pz.real, pz.imag / _COMPLEX_STEP
-
-    def _upper_body(self, q: list, sin: Trig, cos: Trig) -> list[tuple]:
-        """Keypoints 0-12 (trunk, head, arms) as 3-tuples."""
-        x, y, h, p = q[0], q[1], q[2], q[3]
-        ch, sh, cp, sp = cos(h), sin(h), cos(p), sin(p)
-        ux, uy, uz = sp * ch, sp * sh, cp  # trunk axis
-        fx, fy, fz = cp * ch, cp * sh, -sp  # trunk forward
-        lx, ly = -sh, ch  # left, horizontal
-        z0 = self._hip_z
-        k = [0.0, 0.5 * self._torso, self._torso, self._torso + self._neck,
-             self._torso + self._neck + self._half_head]
-        out = [(x + a * ux, y + a * uy, z0 + a * uz) for a in k]
-        sx, sy, sz = out[2]
-        for side, i in ((1.0, 4), (-1.0, 7)):
-            az, el, eb = q[i], q[i + 1], q[i + 2]
-            ca, sa = cos(az), side * sin(az)
-            px, py, pz = ca * fx + sa * lx, ca * fy + sa * ly, ca * fz  # arm plane direction
-            ce, se, cf, sf = cos(el), sin(el), cos(el + eb), sin(el + eb)
-            w = side * self._half_shoulders
-            a, b, c = self._upper_arm, self._forearm, self._half_hand
-            s0 = (sx + w * lx, sy + w * ly, sz)
-            e0 = (s0[0] + a * (se * px - ce * ux), s0[1] + a * (se * py - ce * uy),
-                  s0[2] + a * (se * pz - ce * uz))
-            dx, dy, dz = sf * px - cf * ux, sf * py - cf * uy, sf * pz - cf * uz  # forearm
-            w0 = (e0[0] + b * dx, e0[1] + b * dy, e0[2] + b * dz)
-            out += [s0, e0, w0, (w0[0] + c * dx, w0[1] + c * dy, w0[2] + c * dz)]
-        return out
-
-    def _legs(self, q: list, sin: Trig, cos: Trig) -> list[tuple]:
-        """Keypoints 13-18 (hips, knees, ankles) as 3-tuples."""
-        x, y, h = q[0], q[1], q[2]
-        ch, sh = cos(h), sin(h)
-        z0, a, b = self._hip_z, self._thigh, self._shank
-        out = []
-        for side, i in ((1.0, 10), (-1.0, 12)):
-            th, kn = q[i], q[i + 1]
-            w = side * self._half_hips
-            h0 = (x - w * sh, y + w * ch, z0)
-            st, ss = a * sin(th), b * sin(th - kn)
-            k0 = (h0[0] + st * ch, h0[1] + st * sh, z0 - a * cos(th))
-            out += [h0, k0, (k0[0] + ss * ch, k0[1] + ss * sh, k0[2] - b * cos(th - kn))]
-        return out
+        """(6, 3) positions of the POINT_NAMES and (6, 3) velocities for the pose rate pose_dot."""
+        m = self.motion(pose, pose_dot)
+        return m[0, N_KEYPOINTS:], m[1, N_KEYPOINTS:]
 
 
-def _midpoints(kp: list[tuple]) -> list[tuple]:
-    return [((kp[i][0] + kp[j][0]) * 0.5, (kp[i][1] + kp[j][1]) * 0.5, (kp[i][2] + kp[j][2]) * 0.5)
-            for i, j in POINT_KEYPOINTS]
+def _pose_error(pose: object, name: str) -> ValueError:
+    return ValueError(f"{name} must be {POSE_SIZE} finite floats {POSE_NAMES}, got {pose!r}")
+
+
+def _as_pose(pose: Sequence[float], name: str) -> np.ndarray:
+    """``pose`` as a writable C-contiguous float64 (POSE_SIZE,) array (itself when it is one).
+
+    Raises the ValueError naming it for a wrong size or type; the kernel checks finiteness.
+    """
+    if (type(pose) is np.ndarray and pose.dtype is _F64 and pose.shape == (POSE_SIZE,)
+            and pose.flags.c_contiguous and pose.flags.writeable):
+        return pose
+    try:
+        a = pose if isinstance(pose, np.ndarray) else np.asarray(pose, dtype=np.float64)
+        ok = a.shape == (POSE_SIZE,) and a.dtype.kind in "fiu"
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise _pose_error(pose, name)
+    return np.array(a, dtype=np.float64)
+
+
+@njit
+def _cos_sin(z: complex) -> tuple[complex, complex]:
+    """cos z and sin z for z = a + i b with |b| tiny: cosh b = 1 and sinh b = b in float64."""
+    c, s = math.cos(z.real), math.sin(z.real)
+    return complex(c, -s * z.imag), complex(s, c * z.imag)
+
+
+@njit
+def _motion(q, qd, lengths, out):
+    """Fill ``out`` as Skeleton.motion describes; 0, or 1 / 2 if q / qd is not finite."""
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return 1
+    for i in range(qd.shape[0]):
+        if not math.isfinite(qd[i]):
+            return 2
+    step = _COMPLEX_STEP
+    z = np.empty(q.shape[0], np.complex128)
+    for i in range(q.shape[0]):
+        z[i] = complex(q[i], step * qd[i])
+    kp = np.empty((out.shape[1], 3), np.complex128)
+    z0, torso, neck, half_head = lengths[0], lengths[1], lengths[2], lengths[3]
+    upper_arm, forearm, half_hand = lengths[4], lengths[5], lengths[6]
+    thigh, shank, half_shoulders, half_hips = lengths[7], lengths[8], lengths[9], lengths[10]
+    # trunk and head (keypoints 0-4)
+    x, y = z[0], z[1]
+    ch, sh = _cos_sin(z[2])
+    cp, sp = _cos_sin(z[3])
+    ux, uy, uz = sp * ch, sp * sh, cp  # trunk axis
+    fx, fy, fz = cp * ch, cp * sh, -sp  # trunk forward
+    lx, ly = -sh, ch  # left, horizontal
+    along = (0.0, 0.5 * torso, torso, torso + neck, torso + neck + half_head)
+    for k in range(5):
+        a = along[k]
+        kp[k, 0], kp[k, 1], kp[k, 2] = x + a * ux, y + a * uy, z0 + a * uz
+    sx, sy, sz = kp[2, 0], kp[2, 1], kp[2, 2]
+    # arms (keypoints 5-8 left, 9-12 right): shoulder, elbow, wrist, hand centre
+    for arm in range(2):
+        side, i, k = 1.0 - 2.0 * arm, 4 + 3 * arm, 5 + 4 * arm
+        ca, sa = _cos_sin(z[i])
+        sa = side * sa
+        px, py, pz = ca * fx + sa * lx, ca * fy + sa * ly, ca * fz  # arm plane direction
+        ce, se = _cos_sin(z[i + 1])
+        cf, sf = _cos_sin(z[i + 1] + z[i + 2])
+        w = side * half_shoulders
+        kp[k, 0], kp[k, 1], kp[k, 2] = sx + w * lx, sy + w * ly, sz
+        kp[k + 1, 0] = kp[k, 0] + upper_arm * (se * px - ce * ux)
+        kp[k + 1, 1] = kp[k, 1] + upper_arm * (se * py - ce * uy)
+        kp[k + 1, 2] = kp[k, 2] + upper_arm * (se * pz - ce * uz)
+        dx, dy, dz = sf * px - cf * ux, sf * py - cf * uy, sf * pz - cf * uz  # forearm
+        kp[k + 2, 0] = kp[k + 1, 0] + forearm * dx
+        kp[k + 2, 1] = kp[k + 1, 1] + forearm * dy
+        kp[k + 2, 2] = kp[k + 1, 2] + forearm * dz
+        kp[k + 3, 0] = kp[k + 2, 0] + half_hand * dx
+        kp[k + 3, 1] = kp[k + 2, 1] + half_hand * dy
+        kp[k + 3, 2] = kp[k + 2, 2] + half_hand * dz
+    # legs (keypoints 13-15 left, 16-18 right): hip, knee, ankle
+    for leg in range(2):
+        side, i, k = 1.0 - 2.0 * leg, 10 + 2 * leg, 13 + 3 * leg
+        w = side * half_hips
+        ct, st = _cos_sin(z[i])
+        cs, ss = _cos_sin(z[i] - z[i + 1])
+        st, ss = thigh * st, shank * ss
+        kp[k, 0], kp[k, 1], kp[k, 2] = x - w * sh, y + w * ch, z0
+        kp[k + 1, 0], kp[k + 1, 1] = kp[k, 0] + st * ch, kp[k, 1] + st * sh
+        kp[k + 1, 2] = z0 - thigh * ct
+        kp[k + 2, 0], kp[k + 2, 1] = kp[k + 1, 0] + ss * ch, kp[k + 1, 1] + ss * sh
+        kp[k + 2, 2] = kp[k + 1, 2] - shank * cs
+    # points of interest: midpoints of keypoint pairs
+    for n in range(_POINT_PAIRS.shape[0]):
+        i, j = _POINT_PAIRS[n, 0], _POINT_PAIRS[n, 1]
+        for c in range(3):
+            kp[N_KEYPOINTS + n, c] = (kp[i, c] + kp[j, c]) * 0.5
+    for k in range(out.shape[1]):
+        for c in range(3):
+            out[0, k, c] = kp[k, c].real
+            out[1, k, c] = kp[k, c].imag / step
+    return 0
