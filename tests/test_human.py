@@ -4,12 +4,17 @@ bodies PyBullet reports, finite differences and the IRB-140 cell's geometry."""
 from __future__ import annotations
 
 import cmath
+import contextlib
+import io
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pybullet as p
 import pytest
 
+from dfgym.sim import human_scripts
 from dfgym.sim import skeleton as skeleton_module
 from dfgym.sim.human import BODY_NAMES, POINT_NAMES, Human, _place_capsules
 from dfgym.sim.human_scripts import CELL_RADIUS, SCRIPTS, make_script
@@ -420,6 +425,60 @@ def test_kernel_matches_the_python_kinematics():
         np.testing.assert_allclose(motion[1, :19], kz.imag / h, rtol=0, atol=1e-12)
 
 
+# sum over GOLDEN_TIMES of pose * W[:, 0] and pose_dot * W[:, 1], W = normal(rng 12345), as the
+# pure-Python scripts computed them before the kernels (the kernels reproduce them bit for bit)
+GOLDEN_TIMES = np.arange(0.0, 40.0, 0.02)
+GOLDEN = [
+    ("static", None, {}, 56.97636565177876, 0.0),
+    ("walk_in_and_leave", None, {}, -184.21176445345543, -59.5097167790619),
+    ("reach_into_workspace", None, {}, 70.91859391770701, -8.411328655997101),
+    ("reach_into_workspace", None, {"arm": "left", "target": (0.6, 0.3, 0.1)},
+     55.68228026198029, 4.041621109507263),
+    ("random_walk", 0, {}, 57.45442771063391, -1.5075670403070607),
+    ("random_walk", 1, {"n_terms": 7}, 55.02017822299976, 9.959847588863525),
+]
+
+
+@pytest.mark.parametrize("name,seed,params,pose_sum,rate_sum", GOLDEN)
+def test_scripts_reproduce_the_recorded_trajectories(name, seed, params, pose_sum, rate_sum):
+    w = np.random.default_rng(12345).normal(size=(len(GOLDEN_TIMES), 2, POSE_SIZE))
+    script = make_script(name, None if seed is None else np.random.default_rng(seed), **params)
+    out = np.array([np.stack(script(t)) for t in GOLDEN_TIMES])
+    scale = np.abs(out * w).sum(axis=(0, 2))
+    assert abs((out[:, 0] * w[:, 0]).sum() - pose_sum) <= 1e-12 * scale[0]
+    assert abs((out[:, 1] * w[:, 1]).sum() - rate_sum) <= 1e-12 * max(scale[1], 1.0)
+
+
+_TRAJECTORY = """
+import hashlib, numpy as np
+from dfgym.sim import Human, World
+from dfgym.sim.human_scripts import FLOOR_Z, make_script
+world = World(0.004)
+human = Human(world, floor_z=FLOOR_Z)
+digest = hashlib.sha256()
+for name in ("walk_in_and_leave", "random_walk"):
+    script = make_script(name, np.random.default_rng(5))
+    for t in np.arange(0.0, 40.0, 0.1):
+        pose, pose_dot = script(t)
+        points, velocities = human.update(pose, pose_dot)
+        for a in (pose, pose_dot, points, velocities, human.capsule_ends):
+            digest.update(a.tobytes())
+print(digest.hexdigest())
+"""
+
+
+def test_trajectories_are_bit_identical_across_processes():
+    """Same seed, same bytes: in two fresh processes (code loaded from the cache) and here."""
+    runs = {subprocess.run([sys.executable, "-c", _TRAJECTORY], capture_output=True, text=True,
+                           check=True).stdout.split()[-1] for _ in range(2)}
+    namespace: dict = {}
+    with contextlib.redirect_stdout(io.StringIO()) as here:
+        exec(_TRAJECTORY, namespace)
+    namespace["world"].close()
+    runs.add(here.getvalue().split()[-1])
+    assert len(runs) == 1
+
+
 @pytest.mark.parametrize("move", ["update", "set_pose"])
 def test_capsule_ends_and_radii_are_the_bodies_in_pybullet(world, move):
     human = Human(world, height=1.68, floor_z=FLOOR_Z)
@@ -477,8 +536,13 @@ def test_inputs_are_normalised_to_one_kernel_signature(world):
             np.testing.assert_array_equal(got, want)
     integers = np.arange(POSE_SIZE)
     np.testing.assert_array_equal(human.points(integers), human.points(integers * 1.0))
+    for script in (make_script("walk_in_and_leave"), make_script("static")):
+        script(3)
+        script(np.float64(3.5))
     assert len(skeleton_module._motion.signatures) == 1
     assert len(_place_capsules.signatures) == 1
+    assert len(human_scripts._walk_in_and_leave.signatures) == 1
+    assert len(human_scripts._static.signatures) == 1
 
 
 def test_non_finite_poses_name_the_argument(world):

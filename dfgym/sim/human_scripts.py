@@ -3,7 +3,8 @@
 A script is called as ``pose, pose_dot = script(t)`` (both (14,), POSE_NAMES layout); the
 rate is the exact analytic time derivative. Scripts hold no state that is stepped forward:
 the same parameters (and the same seed) give the same motion bit for bit at any t, and a
-reset is simply t = 0. Build them with :func:`make_script`.
+reset is simply t = 0. Build them with :func:`make_script`. Parameters are checked and packed
+into a float64 array at construction; each call runs one compiled kernel of that array and t.
 
 Defaults are for the IRB-140 cell of section 6: robot base at the origin on a pedestal,
 table top at z = 0 over x in [0.3, 0.9], y in [-0.8, 0.6], floor at z = -0.75, production
@@ -20,6 +21,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from dfgym._jit import njit
 from dfgym.sim.skeleton import KEYPOINT_INDEX, POSE_INDEX, POSE_SIZE, Skeleton, standing_pose
 
 CELL_RADIUS = 2.0  # m: the workcell, a disc around the robot base
@@ -38,23 +40,172 @@ _ARM = {"left": _I["left_shoulder_azimuth"], "right": _I["right_shoulder_azimuth
 # Working over the table: trunk pitch, and per arm (azimuth, elevation, elbow) as
 # centre, amplitude (rad), angular frequency (rad/s), phase (rad, left arm; right + pi/2).
 _WORK_PITCH = 0.2
-_WORK_ARM = ((-0.3, 0.15, 1.9, 0.0), (0.35, 0.12, 3.1, 1.0), (1.05, 0.15, 2.5, 2.0))
+_WORK_ARM = np.array(((-0.3, 0.15, 1.9, 0.0), (0.35, 0.12, 3.1, 1.0), (1.05, 0.15, 2.5, 2.0)))
 _WORK_BLEND = 1.0  # s to raise the arms to the work posture, and to lower them
+
+# pose indices as plain ints for the kernels
+_PITCH, _LEFT_ARM, _RIGHT_ARM = _I["torso_pitch"], _ARM["left"], _ARM["right"]
+_GAIT_JOINTS = tuple(_I[name] for name in (
+    "left_hip", "right_hip", "left_knee", "right_knee", "left_shoulder_elevation",
+    "right_shoulder_elevation", "left_elbow", "right_elbow"))
+
+
+# Kernels: compiled, called with t (float) and the script's float64 parameter array.
+
+@njit
+def _travel(leg, tau):
+    """Distance, speed and acceleration ``tau`` s after setting off along ``leg`` (_Leg.params)."""
+    length, v, r, T = leg[4], leg[5], leg[6], leg[7]
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    if tau >= T:
+        return length, 0.0, 0.0
+    if tau < r:
+        w = math.pi * tau / r
+        return (0.5 * v * (tau - r / math.pi * math.sin(w)), 0.5 * v * (1.0 - math.cos(w)),
+                0.5 * v * math.pi / r * math.sin(w))
+    if tau <= T - r:
+        return v * (tau - 0.5 * r), v, 0.0
+    sigma = T - tau
+    w = math.pi * sigma / r
+    return (length - 0.5 * v * (sigma - r / math.pi * math.sin(w)),
+            0.5 * v * (1.0 - math.cos(w)), -0.5 * v * math.pi / r * math.sin(w))
+
+
+@njit
+def _smoothstep(t, t0, t1):
+    """Minimum-jerk 0 -> 1 over [t0, t1] and its derivative."""
+    if t <= t0:
+        return 0.0, 0.0
+    if t >= t1:
+        return 1.0, 0.0
+    d = t1 - t0
+    u = (t - t0) / d
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (1.0 - u) ** 2 / d
+
+
+@njit
+def _add_gait(q, qd, phase, phase_rate, m, m_rate):
+    """Add leg and arm swing at gait ``phase``, scaled by ``m`` (1 at the nominal speed)."""
+    s, c = math.sin(phase), math.cos(phase)
+    # angle / m and d(angle / m) / d(phase) of each of _GAIT_JOINTS
+    f = (_HIP_SWING * s, -_HIP_SWING * s, 0.5 * _KNEE_FLEX * (1.0 + c),
+         0.5 * _KNEE_FLEX * (1.0 - c), -_ARM_SWING * s, _ARM_SWING * s, _WALK_ELBOW, _WALK_ELBOW)
+    df = (_HIP_SWING * c, -_HIP_SWING * c, -0.5 * _KNEE_FLEX * s, 0.5 * _KNEE_FLEX * s,
+          -_ARM_SWING * c, _ARM_SWING * c, 0.0, 0.0)
+    for k in range(len(_GAIT_JOINTS)):
+        i = _GAIT_JOINTS[k]
+        q[i] += m * f[k]
+        qd[i] += m_rate * f[k] + m * df[k] * phase_rate
+
+
+@njit
+def _add_work(q, qd, tau, b, db):
+    """Add the work posture and arm motion ``tau`` s into the work, blended in by ``b``."""
+    q[_PITCH] += b * _WORK_PITCH
+    qd[_PITCH] += db * _WORK_PITCH
+    for arm in range(2):
+        first, shift = (_LEFT_ARM, 0.0) if arm == 0 else (_RIGHT_ARM, 0.5 * math.pi)
+        for j in range(3):
+            centre, amp, w, ph = _WORK_ARM[j, 0], _WORK_ARM[j, 1], _WORK_ARM[j, 2], _WORK_ARM[j, 3]
+            angle = centre + amp * math.sin(w * tau + ph + shift)
+            rate = amp * w * math.cos(w * tau + ph + shift)
+            q[first + j] += b * angle
+            qd[first + j] += db * angle + b * rate
+
+
+@njit
+def _static(t, p, out):
+    """Static: p is the pose."""
+    out[0, :] = p
+    out[1, :] = 0.0
+
+
+@njit
+def _walk_in_and_leave(t, p, out):
+    """WalkInAndLeave: p = walk-in, arrival and walk-out times, initial heading, the two turns,
+    the speed, then the _Leg.params of the way in and of the way out."""
+    q, qd = out[0], out[1]
+    q[:] = 0.0
+    qd[:] = 0.0
+    arrival, walk_out, speed = p[1], p[2], p[6]
+    leg, t0 = (p[7:15], p[0]) if t < walk_out else (p[15:23], walk_out)
+    s, v, a = _travel(leg, t - t0)
+    q[0], q[1] = leg[0] + s * leg[2], leg[1] + s * leg[3]
+    qd[0], qd[1] = v * leg[2], v * leg[3]
+    half_turn = 0.5 * _WORK_BLEND
+    u1, du1 = _smoothstep(t, arrival - half_turn, arrival + half_turn)
+    u2, du2 = _smoothstep(t, walk_out - half_turn, walk_out + half_turn)
+    q[2] = p[3] + p[4] * u1 + p[5] * u2
+    qd[2] = p[4] * du1 + p[5] * du2
+    _add_gait(q, qd, 2.0 * math.pi * s / _STRIDE, 2.0 * math.pi * v / _STRIDE, v / speed,
+              a / speed)
+    b1, db1 = _smoothstep(t, arrival, arrival + _WORK_BLEND)
+    b2, db2 = _smoothstep(t, walk_out - _WORK_BLEND, walk_out)
+    b, db = b1 - b2, db1 - db2
+    if b > 0.0:
+        _add_work(q, qd, t - arrival, b, db)
+
+
+@njit
+def _reach_into_workspace(t, p, out):
+    """ReachIntoWorkspace: p = the four blend times, the rest pose, full reach minus rest."""
+    n = out.shape[1]
+    u1, du1 = _smoothstep(t, p[0], p[1])
+    u2, du2 = _smoothstep(t, p[2], p[3])
+    u, du = u1 - u2, du1 - du2
+    for i in range(n):
+        out[0, i] = p[4 + i] + u * p[4 + n + i]
+        out[1, i] = du * p[4 + n + i]
+
+
+@njit
+def _random_walk(t, p, out):
+    """RandomWalk: p = centre x, y, base heading, then (amplitude, omega, phase) per term."""
+    q, qd = out[0], out[1]
+    q[:] = 0.0
+    qd[:] = 0.0
+    n = (p.shape[0] - 3) // 6
+    acc = (0.0, 0.0)
+    for i in range(2):
+        x, v, a = p[i], 0.0, 0.0
+        for k in range(3 + 3 * n * i, 3 + 3 * n * (i + 1), 3):
+            amp, w, ph = p[k], p[k + 1], p[k + 2]
+            s, c = math.sin(w * t + ph), math.cos(w * t + ph)
+            x += amp * s
+            v += amp * w * c
+            a -= amp * w * w * s
+        q[i], qd[i] = x, v
+        acc = (a, acc[1]) if i == 0 else (acc[0], a)
+    x, y, vx, vy = q[0], q[1], qd[0], qd[1]
+    cx, cy = p[0], p[1]
+    # facing the base; the angle of (x, y) relative to the rectangle's centre never wraps
+    q[2] = p[2] + math.atan2(cx * y - cy * x, cx * x + cy * y)
+    qd[2] = (x * vy - y * vx) / (x * x + y * y)
+    n2 = _NOMINAL_SPEED * _NOMINAL_SPEED
+    rate = 2.0 * math.pi * _NOMINAL_SPEED / _STRIDE
+    _add_gait(q, qd, rate * t, rate, (vx * vx + vy * vy) / n2,
+              2.0 * (vx * acc[0] + vy * acc[1]) / n2)
+
 
 
 class Script:
-    """Base of the scripts: ``script(t) -> (pose, pose_dot)``."""
+    """Base of the scripts: ``script(t) -> (pose, pose_dot)``.
+
+    A subclass sets ``_params`` (a float64 array) and ``_kernel``, a compiled
+    ``kernel(t, params, out)`` that writes the pose into out[0] and its rate into out[1].
+    """
 
     random = False  # whether make_script passes it the rng
+    _params: np.ndarray
+    _kernel: staticmethod
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if not math.isfinite(t):
             raise ValueError(f"t must be finite, got {t!r}")
-        q, qd = self._evaluate(float(t))
-        return np.array(q), np.array(qd)
-
-    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
-        raise NotImplementedError
+        out = np.empty((2, POSE_SIZE))
+        self._kernel(float(t), self._params, out)
+        return out[0], out[1]
 
 
 class Static(Script):
@@ -63,10 +214,9 @@ class Static(Script):
     def __init__(self, position: Sequence[float] = WORK_POSITION, heading: float = math.pi) -> None:
         x, y = _point(position, "position", 2)
         _finite(heading, "heading")
-        self._pose = standing_pose(x, y, heading).tolist()
+        self._params = standing_pose(x, y, heading)
 
-    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
-        return list(self._pose), [0.0] * POSE_SIZE
+    _kernel = staticmethod(_static)
 
 
 class WalkInAndLeave(Script):
@@ -104,7 +254,6 @@ class WalkInAndLeave(Script):
         if math.hypot(*self._work) >= cell_radius:
             raise ValueError(f"work_position must be inside the cell (|work_position| < "
                              f"{cell_radius}), got {work_position!r}")
-        self._speed, self._ramp = float(speed), float(ramp)
         self._in = _Leg(self._start, self._work, speed, ramp, "start")
         self._out = _Leg(self._work, self._exit, speed, ramp, "exit")
         self.walk_in_time = enter_time - self._in.time_to(_cross(self._in, cell_radius))
@@ -113,32 +262,14 @@ class WalkInAndLeave(Script):
         if self.walk_out_time - self.arrival_time < 2.0 * _WORK_BLEND:
             raise ValueError(f"leave_time must be at least {2.0 * _WORK_BLEND} s of work after the "
                              f"arrival at {self.arrival_time:.2f} s, got {leave_time!r}")
-        self._heading_in = math.atan2(self._in.uy, self._in.ux)
-        self._turn_in = _wrap(work_heading - self._heading_in)
-        self._turn_out = _wrap(math.atan2(self._out.uy, self._out.ux) - work_heading)
+        heading_in = math.atan2(self._in.uy, self._in.ux)
+        turn_in = _wrap(work_heading - heading_in)
+        turn_out = _wrap(math.atan2(self._out.uy, self._out.ux) - work_heading)
+        self._params = np.array([
+            self.walk_in_time, self.arrival_time, self.walk_out_time, heading_in, turn_in,
+            turn_out, speed, *self._in.params, *self._out.params])
 
-    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
-        q, qd = [0.0] * POSE_SIZE, [0.0] * POSE_SIZE
-        if t < self.walk_out_time:
-            leg, t0 = self._in, self.walk_in_time
-        else:
-            leg, t0 = self._out, self.walk_out_time
-        s, v, a = leg.travel(t - t0)
-        q[0], q[1] = leg.x0 + s * leg.ux, leg.y0 + s * leg.uy
-        qd[0], qd[1] = v * leg.ux, v * leg.uy
-        half_turn = 0.5 * _WORK_BLEND
-        u1, du1 = _smoothstep(t, self.arrival_time - half_turn, self.arrival_time + half_turn)
-        u2, du2 = _smoothstep(t, self.walk_out_time - half_turn, self.walk_out_time + half_turn)
-        q[2] = self._heading_in + self._turn_in * u1 + self._turn_out * u2
-        qd[2] = self._turn_in * du1 + self._turn_out * du2
-        _add_gait(q, qd, 2.0 * math.pi * s / _STRIDE, 2.0 * math.pi * v / _STRIDE,
-                  v / self._speed, a / self._speed)
-        b1, db1 = _smoothstep(t, self.arrival_time, self.arrival_time + _WORK_BLEND)
-        b2, db2 = _smoothstep(t, self.walk_out_time - _WORK_BLEND, self.walk_out_time)
-        b, db = b1 - b2, db1 - db2
-        if b > 0.0:
-            _add_work(q, qd, t - self.arrival_time, b, db)
-        return q, qd
+    _kernel = staticmethod(_walk_in_and_leave)
 
 
 class ReachIntoWorkspace(Script):
@@ -170,24 +301,18 @@ class ReachIntoWorkspace(Script):
         _in_range(hold_time, "hold_time", 0.0, math.inf, "s", low_open=False)
         if not (math.isfinite(torso_pitch) and 0.0 <= torso_pitch <= 1.0):
             raise ValueError(f"torso_pitch must be in [0, 1] rad, got {torso_pitch!r}")
-        self._times = (start_time, start_time + reach_time, start_time + reach_time + hold_time,
-                       start_time + reach_time + hold_time + return_time)
-        self._rest = standing_pose(x, y, heading).tolist()
-        reach = list(self._rest)
+        times = (start_time, start_time + reach_time, start_time + reach_time + hold_time,
+                 start_time + reach_time + hold_time + return_time)
+        rest = standing_pose(x, y, heading)
+        reach = rest.copy()
         reach[_I["torso_pitch"]] = torso_pitch
         skeleton = Skeleton(height, floor_z)
         i = _ARM[arm]
         reach[i:i + 3] = _arm_ik(skeleton, reach, arm, goal)
-        self._delta = [r - s for r, s in zip(reach, self._rest)]
-        self.hand_position = skeleton.keypoints(reach)[KEYPOINT_INDEX[f"{arm}_hand"]]
+        self._params = np.array([*times, *rest, *(reach - rest)])
+        self.hand_position = skeleton.keypoints(reach)[KEYPOINT_INDEX[f"{arm}_hand"]].copy()
 
-    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
-        t0, t1, t2, t3 = self._times
-        u1, du1 = _smoothstep(t, t0, t1)
-        u2, du2 = _smoothstep(t, t2, t3)
-        u, du = u1 - u2, du1 - du2
-        return ([r + u * d for r, d in zip(self._rest, self._delta)],
-                [du * d for d in self._delta])
+    _kernel = staticmethod(_reach_into_workspace)
 
 
 class RandomWalk(Script):
@@ -230,32 +355,12 @@ class RandomWalk(Script):
         amplitude = weight / weight.sum(axis=1, keepdims=True) * np.array(half)[:, None]
         bound = math.hypot(*(amplitude * omega).sum(axis=1))
         omega *= min(1.0, max_speed / bound)
-        self._terms = [list(zip(amplitude[i].tolist(), omega[i].tolist(), phase[i].tolist()))
-                       for i in range(2)]
         cx, cy = self._centre
-        self._base_heading = math.atan2(cy, cx) + math.pi
+        # [centre x, y, base heading, (amplitude, omega, phase) of each term, x's then y's]
+        self._params = np.array([cx, cy, math.atan2(cy, cx) + math.pi,
+                                 *np.stack([amplitude, omega, phase], axis=-1).ravel()])
 
-    def _evaluate(self, t: float) -> tuple[list[float], list[float]]:
-        q, qd = [0.0] * POSE_SIZE, [0.0] * POSE_SIZE
-        acc = [0.0, 0.0]
-        for i in range(2):
-            p, v = self._centre[i], 0.0
-            for amp, w, ph in self._terms[i]:
-                s, c = math.sin(w * t + ph), math.cos(w * t + ph)
-                p += amp * s
-                v += amp * w * c
-                acc[i] -= amp * w * w * s
-            q[i], qd[i] = p, v
-        x, y, vx, vy = q[0], q[1], qd[0], qd[1]
-        cx, cy = self._centre
-        # facing the base; the angle of (x, y) relative to the rectangle's centre never wraps
-        q[2] = self._base_heading + math.atan2(cx * y - cy * x, cx * x + cy * y)
-        qd[2] = (x * vy - y * vx) / (x * x + y * y)
-        n2 = _NOMINAL_SPEED * _NOMINAL_SPEED
-        rate = 2.0 * math.pi * _NOMINAL_SPEED / _STRIDE
-        _add_gait(q, qd, rate * t, rate, (vx * vx + vy * vy) / n2,
-                  2.0 * (vx * acc[0] + vy * acc[1]) / n2)
-        return q, qd
+    _kernel = staticmethod(_random_walk)
 
 
 SCRIPTS: dict[str, type[Script]] = {
@@ -289,33 +394,17 @@ class _Leg:
                              f"work_position, got {self.length:.3f} m")
         self.x0, self.y0 = p0
         self.ux, self.uy = (p1[0] - p0[0]) / self.length, (p1[1] - p0[1]) / self.length
-        self.speed, self.ramp = speed, ramp
         self.duration = self.length / speed + ramp
-
-    def travel(self, tau: float) -> tuple[float, float, float]:
-        """Distance, speed and acceleration ``tau`` s after setting off."""
-        v, r, T = self.speed, self.ramp, self.duration
-        if tau <= 0.0:
-            return 0.0, 0.0, 0.0
-        if tau >= T:
-            return self.length, 0.0, 0.0
-        if tau < r:
-            w = math.pi * tau / r
-            return 0.5 * v * (tau - r / math.pi * math.sin(w)), 0.5 * v * (1.0 - math.cos(w)), \
-                0.5 * v * math.pi / r * math.sin(w)
-        if tau <= T - r:
-            return v * (tau - 0.5 * r), v, 0.0
-        sigma = T - tau
-        w = math.pi * sigma / r
-        return self.length - 0.5 * v * (sigma - r / math.pi * math.sin(w)), \
-            0.5 * v * (1.0 - math.cos(w)), -0.5 * v * math.pi / r * math.sin(w)
+        # the kernels' view of the leg, in the order _travel reads it
+        self.params = np.array([self.x0, self.y0, self.ux, self.uy, self.length, speed, ramp,
+                                self.duration])
 
     def time_to(self, distance: float) -> float:
         """When the walk has covered ``distance`` (bisection on the monotone travel)."""
         lo, hi = 0.0, self.duration
         for _ in range(100):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if self.travel(mid)[0] < distance else (lo, mid)
+            lo, hi = (mid, hi) if _travel(self.params, mid)[0] < distance else (lo, mid)
         return 0.5 * (lo + hi)
 
 
@@ -326,48 +415,6 @@ def _cross(leg: _Leg, radius: float) -> float:
     c = leg.x0 * leg.x0 + leg.y0 * leg.y0 - radius * radius
     root = math.sqrt(b * b - c)
     return -b - root if c > 0.0 else -b + root
-
-
-def _smoothstep(t: float, t0: float, t1: float) -> tuple[float, float]:
-    """Minimum-jerk 0 -> 1 over [t0, t1] and its derivative."""
-    if t <= t0:
-        return 0.0, 0.0
-    if t >= t1:
-        return 1.0, 0.0
-    d = t1 - t0
-    u = (t - t0) / d
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (1.0 - u) ** 2 / d
-
-
-def _add_gait(q: list[float], qd: list[float], phase: float, phase_rate: float, m: float,
-              m_rate: float) -> None:
-    """Add leg and arm swing at gait ``phase``, scaled by ``m`` (1 at the nominal speed)."""
-    s, c = math.sin(phase), math.cos(phase)
-    terms = (  # (pose index, angle / m, d(angle / m) / d(phase))
-        (_I["left_hip"], _HIP_SWING * s, _HIP_SWING * c),
-        (_I["right_hip"], -_HIP_SWING * s, -_HIP_SWING * c),
-        (_I["left_knee"], 0.5 * _KNEE_FLEX * (1.0 + c), -0.5 * _KNEE_FLEX * s),
-        (_I["right_knee"], 0.5 * _KNEE_FLEX * (1.0 - c), 0.5 * _KNEE_FLEX * s),
-        (_I["left_shoulder_elevation"], -_ARM_SWING * s, -_ARM_SWING * c),
-        (_I["right_shoulder_elevation"], _ARM_SWING * s, _ARM_SWING * c),
-        (_I["left_elbow"], _WALK_ELBOW, 0.0),
-        (_I["right_elbow"], _WALK_ELBOW, 0.0),
-    )
-    for i, f, df in terms:
-        q[i] += m * f
-        qd[i] += m_rate * f + m * df * phase_rate
-
-
-def _add_work(q: list[float], qd: list[float], tau: float, b: float, db: float) -> None:
-    """Add the work posture and arm motion ``tau`` s into the work, blended in by ``b``."""
-    q[_I["torso_pitch"]] += b * _WORK_PITCH
-    qd[_I["torso_pitch"]] += db * _WORK_PITCH
-    for first, shift in ((_ARM["left"], 0.0), (_ARM["right"], 0.5 * math.pi)):
-        for j, (centre, amp, w, ph) in enumerate(_WORK_ARM):
-            angle = centre + amp * math.sin(w * tau + ph + shift)
-            rate = amp * w * math.cos(w * tau + ph + shift)
-            q[first + j] += b * angle
-            qd[first + j] += db * angle + b * rate
 
 
 def _arm_ik(skeleton: Skeleton, pose: list[float], arm: str, goal: tuple[float, ...]
