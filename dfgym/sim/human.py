@@ -126,9 +126,9 @@ class Human:
         """(6, 3) positions and (6, 3) velocities of the POINT_NAMES (exact, complex step)."""
         return self.skeleton.points_and_velocities(pose, pose_dot)
 
-    def _place(self, positions: np.ndarray) -> None:
-        """Place the bodies for the (25, 3) keypoint and point positions of Skeleton.motion."""
-        _place_capsules(positions, self._pairs, self._inverse_lengths, self.capsule_ends,
+    def _place(self, keypoints: np.ndarray) -> None:
+        """Place the bodies for the keypoint positions (the first 19 rows of ``keypoints``)."""
+        _place_capsules(keypoints, self._pairs, self._inverse_lengths, self.capsule_ends,
                         self._positions, self._orientations)
         reset, client = self._reset, self._client
         for body, position, orientation in zip(self.body_ids, self._positions.tolist(),
