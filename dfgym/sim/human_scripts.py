@@ -81,7 +81,8 @@ def _smoothstep(t, t0, t1):
         return 1.0, 0.0
     d = t1 - t0
     u = (t - t0) / d
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (1.0 - u) ** 2 / d
+    w = 1.0 - u  # squared as w * w: CPython's w ** 2 (libm pow) is 1 ulp off for ~0.1 % of w
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (w * w) / d
 
 
 @njit
