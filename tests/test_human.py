@@ -426,7 +426,8 @@ def test_kernel_matches_the_python_kinematics():
 
 
 # sum over GOLDEN_TIMES of pose * W[:, 0] and pose_dot * W[:, 1], W = normal(rng 12345), as the
-# pure-Python scripts computed them before the kernels (the kernels reproduce them bit for bit)
+# pure-Python scripts computed them before the kernels (which reproduce the poses bit for bit
+# and the rates to 1 ulp: w ** 2 in CPython called libm pow, the kernel multiplies)
 GOLDEN_TIMES = np.arange(0.0, 40.0, 0.02)
 GOLDEN = [
     ("static", None, {}, 56.97636565177876, 0.0),

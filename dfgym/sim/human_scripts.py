@@ -348,7 +348,7 @@ class RandomWalk(Script):
         if nearest < keep_out_radius:
             raise ValueError(f"x_range x y_range comes {nearest:.3f} m from the robot base, "
                              f"inside keep_out_radius {keep_out_radius}")
-        self._centre = (0.5 * (x_lo + x_hi), 0.5 * (y_lo + y_hi))
+        cx, cy = 0.5 * (x_lo + x_hi), 0.5 * (y_lo + y_hi)
         half = (0.5 * (x_hi - x_lo), 0.5 * (y_hi - y_lo))
         omega = 2.0 * math.pi / rng.uniform(p_lo, p_hi, size=(2, n_terms))
         phase = rng.uniform(0.0, 2.0 * math.pi, size=(2, n_terms))
@@ -356,7 +356,6 @@ class RandomWalk(Script):
         amplitude = weight / weight.sum(axis=1, keepdims=True) * np.array(half)[:, None]
         bound = math.hypot(*(amplitude * omega).sum(axis=1))
         omega *= min(1.0, max_speed / bound)
-        cx, cy = self._centre
         # [centre x, y, base heading, (amplitude, omega, phase) of each term, x's then y's]
         self._params = np.array([cx, cy, math.atan2(cy, cx) + math.pi,
                                  *np.stack([amplitude, omega, phase], axis=-1).ravel()])
