@@ -111,7 +111,8 @@ def test_contact_torque_balances_the_applied_torque_at_rest():
     by_hand = sum(point_jacobian(model, names[c[3]], obs["q"], np.array(c[5])).T
                   @ (c[9] * np.array(c[7]) + c[10] * np.array(c[11]) + c[12] * np.array(c[13])) for c in contacts)
     t_ext = recorder._contact_torque(obs["q"])
-    np.testing.assert_allclose(t_ext, by_hand, rtol=1e-9, atol=1e-9)
+    # PyBullet's and Pinocchio's point Jacobians agree to about 2e-9 relative at this contact
+    np.testing.assert_allclose(t_ext, by_hand, rtol=1e-7, atol=1e-7)
     # statics on joint 1 (joint 2 still drifts slowly: its Coriolis coupling is below 1e-3 N m)
     assert abs(obs["qd"][0]) < 1e-6
     assert t_ext[0] == pytest.approx(-action[0] * base.action_scale[0], rel=1e-3)
@@ -206,8 +207,8 @@ def check_ssm(record, oracle, dt):
     speed, distance = oracle["speed"], oracle["distance"]
     np.testing.assert_allclose(record.robot_speed, speed, rtol=1e-6, atol=1e-9)
     s_p = protective_separation(speed)
-    measured = np.where((distance < CAP) | (s_p > CAP), np.minimum(distance, 5.0), CAP)
-    np.testing.assert_allclose(record.human_distance, measured, rtol=0, atol=1e-6)
+    # the recorder's separation is not capped (PyBullet's closest points, searched to 10 m here)
+    np.testing.assert_allclose(record.human_distance, distance, rtol=0, atol=1e-6)
     expected = dt * np.count_nonzero(distance < s_p)
     assert episode_metrics(record)["ssm_time_below"] == pytest.approx(expected, abs=1e-12)
     return s_p

@@ -160,9 +160,7 @@ class IRB140Env(DangerFieldEnv, EzPickle):
                                           physicsClientId=self._cid)
 
     def _scene_points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        pose, pose_dot = self._script(t)
-        self.human.set_pose(pose)
-        return self.human.points_and_velocities(pose, pose_dot)
+        return self.human.update(*self._script(t))
 
     def _scene_capsules(self) -> tuple[np.ndarray, np.ndarray]:
         return self.human.capsule_ends, self.human.capsule_radii
