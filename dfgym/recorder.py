@@ -7,12 +7,14 @@ from PyBullet through ``env.unwrapped`` (read-only queries, no state change):
   J_p(q)^T f (PyBullet's point Jacobian, f the normal plus friction force on the robot).
   Position-controlled arms (Remark 4): J^T h_ext with the wrist wrench of the observation.
 - Human envs: the robot-human separation without the env's 1 m cap
-  (``env.unwrapped.surface_distance``, the same closed-form capsule distance), the robot's speed (fastest wire-model point; the speed is affine
-  along a segment, so the fastest point is an endpoint), and every contact point on a human
-  body with its ISO/TS 15066 region and relative speed. The relative speed is
-  |v_robot(p) - v_human(p)| at the contact point p, the larger of the values with the robot
-  link's velocity before and after the step (the solver may already have slowed it), and the
-  human body's velocity from the change of its centre and axis over the step.
+  (``env.unwrapped.surface_distance``, the same closed-form capsule distance), the robot's
+  speed (fastest wire-model point; the speed is affine along a segment, so the fastest point
+  is an endpoint), and every contact point on a human body with its ISO/TS 15066 region and
+  relative speed. The relative speed is |v_robot(p) - v_human(p)| at the contact point p, the
+  larger of the values with the robot link's velocity before and after the step (the solver
+  may already have slowed it), and the human body's velocity from the change of its centre
+  and axis (its capsule's ends) over the step. Contacts and link states are only queried
+  where the robot is within :data:`NEAR` of the human.
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ import pybullet as p
 from dfgym.iso15066 import robot_effective_mass
 from dfgym.metrics import EpisodeRecord
 
+NEAR = 0.2
+"""Robot-human surface distance (m) below which contacts are looked for: PyBullet reports
+contact points within its contact threshold (a few cm), and neither moves 0.1 m in one step."""
 PAYLOAD = 0.0
 """Payload m_L (kg) in the robot's effective mass: the dfgym arms carry none."""
 
@@ -51,7 +56,6 @@ class EpisodeRecorder:
             self._columns = [movable.index(j) for j in self._env.arm.joints]
         if self._human is not None:
             self._links = list(range(p.getNumJoints(self._body, physicsClientId=self._cid)))
-            self._human_ids = list(self._human.body_ids)
 
     # ---------------------------------------------------------------------- recording
     def reset(self, obs, info) -> None:
@@ -60,8 +64,7 @@ class EpisodeRecorder:
         self._contacts: list[tuple[int, str, float]] = []
         self._goal = np.array(obs["goal"])
         if self._human is not None:
-            self._previous_links = self._link_states()
-            self._previous_human = self._human_poses()
+            self._previous = self._near_state()
         self._state(obs, info)
 
     def step(self, obs, info, compute_seconds: float) -> None:
@@ -73,9 +76,10 @@ class EpisodeRecorder:
         s["danger_field"].append(float(info["danger_field"]))
         s["compute_seconds"].append(compute_seconds)
         if self._human is not None:
-            links, human = self._link_states(), self._human_poses()
-            self._record_human_contacts(len(s["task_error"]) - 1, links, human)
-            self._previous_links, self._previous_human = links, human
+            current = self._near_state()
+            if current is not None:
+                self._record_human_contacts(len(s["task_error"]) - 1, self._previous or current, current)
+            self._previous = current
         self._state(obs, info)
 
     def record(self) -> EpisodeRecord:
@@ -149,36 +153,42 @@ class EpisodeRecorder:
         return torque
 
     # ---------------------------------------------------------------------- human
-    def _link_states(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    def _near_state(self):
+        """Link states and human body poses, where the robot is within :data:`NEAR` of the
+        human (only there can a contact be reported by this step or the next); else None."""
+        if self._env.surface_distance >= NEAR:
+            return None
         # computeForwardKinematics: without it PyBullet returns the link poses (and the COM velocities
         # derived from them) of the previous step
         states = p.getLinkStates(self._body, self._links, computeLinkVelocity=1, computeForwardKinematics=1,
                                  physicsClientId=self._cid)
-        return {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}
+        links = {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}
+        ends = self._human.capsule_ends
+        axes = ends[:, 1] - ends[:, 0]
+        lengths = np.linalg.norm(axes, axis=1, keepdims=True)
+        # centre and axis of every body (a sphere's axis never turns)
+        axes = np.where(lengths > 0.0, axes / np.where(lengths > 0.0, lengths, 1.0), (0.0, 0.0, 1.0))
+        human = {body: (0.5 * (ends[i, 0] + ends[i, 1]), axes[i]) for i, body in enumerate(self._human.body_ids)}
+        return links, human
 
-    def _human_poses(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-        """Centre and axis (local z) of every human body."""
-        poses = {}
-        for body in self._human_ids:
-            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self._cid)
-            poses[body] = (np.asarray(position), np.array(p.getMatrixFromQuaternion(orientation))[2::3])
-        return poses
-
-    def _record_human_contacts(self, step: int, links, human) -> None:
+    def _record_human_contacts(self, step: int, before, after) -> None:
+        """Contacts on human bodies after this step, with the relative speed at the contact point
+        from the link and body states before and after it (before = after if the robot was not
+        near the human before the step)."""
         regions = self._human.regions
+        (links0, human0), (links, human) = before, after
         for c in p.getContactPoints(bodyA=self._body, physicsClientId=self._cid):
             if c[2] not in regions:
                 continue
             point = np.asarray(c[5])
             centre, axis = human[c[2]]
-            centre0, axis0 = self._previous_human[c[2]]
+            centre0, axis0 = human0[c[2]]
             # capsules and spheres are symmetric: only the axis direction moves the surface, and
-            # its sign is arbitrary (the env may flip it), so compare it with the nearer sign
+            # its sign is arbitrary, so compare it with the nearer sign
             axis0 = axis0 if axis0 @ axis >= 0.0 else -axis0
             omega = np.cross(axis0, axis) / self._dt
             v_human = (centre - centre0) / self._dt + np.cross(omega, point - centre)
-            speeds = [np.linalg.norm(self._point_velocity(state, c[3], point) - v_human)
-                      for state in (self._previous_links, links)]
+            speeds = [np.linalg.norm(self._point_velocity(state, c[3], point) - v_human) for state in (links0, links)]
             self._contacts.append((step, regions[c[2]], float(max(speeds))))
 
     def _point_velocity(self, states, link: int, point: np.ndarray) -> np.ndarray:
