@@ -43,10 +43,10 @@ MUTATIONS = [
     ("passivity: alpha factor x1.1", "dfgym/policies/passivity.py", "alpha = self.alpha.factor * (ones @ field.sdf)", "alpha = 1.1 * self.alpha.factor * (ones @ field.sdf)", ["tests/test_policies.py::test_acceleration_command_is_eq20"]),
     ("lagrangian: new lambda not sent to the envs", "dfgym/lagrangian.py", '        self.training_env.env_method("set_cost_coef", value)\n        self.logger.record', '        self.logger.record', ["tests/test_training.py::test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost"]),
     ("lagrangian: penalty uses half the coefficient", "dfgym/wrappers.py", 'reward - self.cost_coef * info["cost"]', 'reward - 0.5 * self.cost_coef * info["cost"]', ["tests/test_training.py::test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost"]),
-    ("irb140: speed clip at 1.1 qd_max", "dfgym/envs/irb140.py", "qd_ref = np.clip(self._qd_ref + command * dt, -model.qd_max, model.qd_max)", "qd_ref = np.clip(self._qd_ref + command * dt, -1.1 * model.qd_max, 1.1 * model.qd_max)", [L]),
-    ("irb140: no position clip", "dfgym/envs/irb140.py", "self._q_ref = np.clip(q_ref, model.q_lower, model.q_upper)", "self._q_ref = q_ref", [L]),
-    ("irb140: speed reference kept at the position limit", "dfgym/envs/irb140.py", "self._qd_ref = np.where(at_limit, 0.0, qd_ref)", "self._qd_ref = qd_ref", [L]),
-    ("planar: action clip at +-2", "dfgym/envs/core.py", "self._apply_command(np.clip(action, -1.0, 1.0) * self.action_scale)", "self._apply_command(np.clip(action, -2.0, 2.0) * self.action_scale)", [L]),
+    ("irb140: speed clip at 1.1 qd_max", "dfgym/envs/irb140.py", "speed = min(max(qd_ref[i] + qdd_ref[i] * dt, -qd_max[i]), qd_max[i])", "speed = min(max(qd_ref[i] + qdd_ref[i] * dt, -1.1 * qd_max[i]), 1.1 * qd_max[i])", [L]),
+    ("irb140: no position clip", "dfgym/envs/irb140.py", "position, speed = min(max(position, q_lower[i]), q_upper[i]), 0.0", "position, speed = position, 0.0", [L]),
+    ("irb140: speed reference kept at the position limit", "dfgym/envs/irb140.py", "position, speed = min(max(position, q_lower[i]), q_upper[i]), 0.0", "position, speed = min(max(position, q_lower[i]), q_upper[i]), speed", [L]),
+    ("planar: action clip at +-2", "dfgym/envs/core.py", "action[i] = min(max(action[i], -1.0), 1.0) * scale[i]", "action[i] = min(max(action[i], -2.0), 2.0) * scale[i]", [L]),
 ]
 only = sys.argv[1:]
 results = []

@@ -230,3 +230,51 @@ def test_ssm_time_beyond_the_cap():
     # ... and some are below S_p and some not: the capped value alone would call them all below
     assert below.any() and (~below & (s_p > CAP)).any()
     print(f"\nbeyond the cap: {below.sum()} of {len(below)} steps below S_p")
+
+
+def test_contact_speeds_with_a_moving_human():
+    """The human's hand and forearm reach into the held arm (the robot moves only as the contacts
+    push it): relative speeds by hand from PyBullet's body poses before and after each step
+    (centre and capsule axis, the axis turned by the smallest rotation) and Pinocchio's link
+    velocities; the human's own speed dominates, so a recorder that ignored it would fail."""
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="reach_into_workspace",
+                   human_params=dict(target=(0.45, 0.1, 0.45), start_time=0.2, reach_time=0.6,
+                                     hold_time=0.3, return_time=0.6))
+    obs, info = env.reset(seed=0)
+    base = env.unwrapped
+    cid, body, model = base.world.id, base.arm.body, base.robot_model
+    names = link_names(cid, body)
+    human = dict(zip(base.human.body_ids, BODY_NAMES))
+    recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
+    recorder.reset(obs, info)
+
+    def poses():
+        out = {}
+        for b in human:
+            centre, orientation = p.getBasePositionAndOrientation(b, physicsClientId=cid)
+            out[b] = np.array(centre), np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)[:, 2]
+        return out
+
+    before, previous, expected, human_speeds = poses(), obs, [], []
+    for k in range(450):
+        obs, _, _, _, info = env.step(np.zeros(6))
+        recorder.step(obs, info, 0.0)
+        after = poses()
+        for c in p.getContactPoints(bodyA=body, physicsClientId=cid):
+            if c[2] not in human:
+                continue
+            point = np.array(c[5])
+            (c0, z0), (c1, z1) = before[c[2]], after[c[2]]
+            z0 = z0 if z0 @ z1 >= 0.0 else -z0
+            v_human = (c1 - c0) / base.control_dt + np.cross(np.cross(z0, z1) / base.control_dt, point - c1)
+            v = max(np.linalg.norm(point_velocity(model, names[c[3]], o["q"], o["qd"], point) - v_human)
+                    for o in (previous, obs))
+            expected.append((k, BODY_PART[human[c[2]]], v))
+            human_speeds.append(np.linalg.norm(v_human))
+        before, previous = after, obs
+    record = recorder.record()
+    env.close()
+    assert len(expected) > 50 and max(human_speeds) > 0.5  # a fast hand, not a resting one
+    assert record.contact_steps.tolist() == [e[0] for e in expected]
+    assert list(record.contact_regions) == [e[1] for e in expected]
+    np.testing.assert_allclose(record.contact_speeds, [e[2] for e in expected], rtol=1e-6, atol=1e-6)
