@@ -1,11 +1,20 @@
 """The IRB-140's wrist force/torque sensor against a known load, and inequality (13) on that episode.
 
-The arm holds a pose with the tool pointing up; a box of known mass is put on top of the tool,
-where PyBullet's own collision geometry of the tool-side links says the top is (getAABB at run
-time: the shapes may change). Once the box rests, statics says what the sensor must read:
-the load pushes on the tool with F = (0, 0, -m g) and, about the flange origin,
-tau = (c - o) x F with c the box's centre of mass and o the flange (Pinocchio's forward
-kinematics of the joint reading). Without contact the reading is exactly zero.
+Three loads, each put on the tool-side links where PyBullet's own collision geometry says they
+are (read at run time: the shapes may change), and left to come to rest:
+
+* on-axis: the tool points up (q5 = -pi/2) and a box sits on the top of the tool (getAABB);
+* off-axis: the zero pose (forearm and wrist horizontal, q5 = 0); a thin plate lies across the
+  top of the wrist capsule's cylindrical part at an axial offset from the flange (the line
+  contact along the axis is stable along it; the flange-side cap is hemispherical, where a box
+  cannot rest), away from joint 5 where link4's capsule pokes above the wrist's;
+* pushed: the same plate with a known force on it, along the wrist axis towards the flange and
+  down (friction holds it).
+
+Statics says what the sensor must read once the load rests: the load pushes on the tool with
+F = m g + push and, about the flange origin, tau = (c - o) x F with c the load's centre of mass
+(PyBullet) and o the flange (Pinocchio's forward kinematics of the joint reading). Without
+contact the reading is exactly zero.
 
 On the same episode the passivity slack of (13) is recomputed by hand: V = gamma U + 1/2 |qd|^2
 (Remark 4, B = I) with U of eq 18 from scipy's quaternions, the port power qd^T J^T h from
@@ -29,9 +38,20 @@ from dfgym.sim.world import GRAVITY
 ABSENT = dict(human_script="static", human_params={"position": (1.2, -3.5), "heading": math.pi / 2})
 # zero pose (upper arm vertical, forearm horizontal) with joint 5 at -pi/2: the tool axis points up
 TOOL_UP = np.array([0.0, 0.0, 0.0, 0.0, -math.pi / 2, 0.0])
-MASS = 1.5  # kg
-HALF = (0.02, 0.02, 0.01)  # box half extents (m): the load's own shape, not the robot's
-SETTLE = 300  # 1.2 s for the box to come to rest on the tool
+# the zero pose itself: forearm and wrist horizontal (q5 = 0), the wrist capsule's axis along x
+WRIST_LEVEL = np.zeros(6)
+AXIAL = 0.015  # m: the plate's centre from the flange along the wrist axis (it spans 5-25 mm)
+# A 1.5 kg box on the level wrist rocks about the axis and creeps off within a second (the
+# flange link's inertia about the axis is 2.5e-5 kg m^2); this 0.5 kg plate, 1 cm thick (centre
+# of mass well below the wrist radius of 3.5 cm), rests to 1e-5 m/s. Pushes across the axis or
+# towards joint 5 make it rock too.
+CASES = {
+    "on-axis": dict(q=TOOL_UP, mass=1.5, half=(0.02, 0.02, 0.01), where="top", push=(0.0, 0.0)),
+    "off-axis": dict(q=WRIST_LEVEL, mass=0.5, half=(0.01, 0.04, 0.005), where="wrist", push=(0.0, 0.0)),
+    # push (N): along the wrist axis towards the flange, and down
+    "pushed": dict(q=WRIST_LEVEL, mass=0.5, half=(0.01, 0.04, 0.005), where="wrist", push=(1.0, 0.5)),
+}
+SETTLE = 300  # 1.2 s for the load to come to rest on the tool
 MEASURE = 50
 
 
@@ -50,16 +70,47 @@ def _top_of_tool(base):
     boxes = [p.getAABB(body, link, physicsClientId=cid) for link in sorted(base._sensor_links)]
     lo = np.min([b[0] for b in boxes], axis=0)
     hi = np.max([b[1] for b in boxes], axis=0)
-    return 0.5 * (lo[:2] + hi[:2]), hi[2], hi[:2] - lo[:2]
+    return 0.5 * (lo[:2] + hi[:2]), hi[2]
 
 
-def _load_run(offset_fraction: float, push=(0.0, 0.0, 0.0)):
+def _wrist_capsule(base):
+    """The flange link's collision capsule, from PyBullet at the current joint state: the end
+    nearer the flange, the unit axis from there towards the other end, radius and length."""
+    cid, body, link = base.world.id, base.arm.body, base.arm.joints[-1]
+    (shape,) = p.getCollisionShapeData(body, link, physicsClientId=cid)
+    assert shape[2] == p.GEOM_CAPSULE, shape
+    length, radius = shape[3][:2]
+    state = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=cid)
+    # the collision frame is given in the link's inertial frame (state[0:2]); its z is the axis
+    centre, orientation = p.multiplyTransforms(state[0], state[1], shape[5], shape[6])
+    axis = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)[:, 2]
+    ends = [np.array(centre) + s * 0.5 * length * axis for s in (1.0, -1.0)]
+    flange = np.array(state[4])
+    if np.linalg.norm(ends[1] - flange) < np.linalg.norm(ends[0] - flange):
+        ends.reverse()
+    return ends[0], (ends[1] - ends[0]) / length, radius, length
+
+
+def _placement(base, case):
+    """Where the load's centre starts (1 mm above the tool) and the push on it (world, N)."""
+    half = case["half"]
+    if case["where"] == "top":
+        centre, top = _top_of_tool(base)
+        return np.array([centre[0], centre[1], top + half[2] + 1e-3]), np.zeros(3)
+    end, axis, radius, _ = _wrist_capsule(base)
+    assert abs(axis[2]) < 1e-3, axis  # the wrist is level: the plate lies on its top line
+    position = end + AXIAL * axis + [0.0, 0.0, radius + half[2] + 1e-3]
+    along, down = case["push"]
+    return position, -along * axis + [0.0, 0.0, -down]
+
+
+def _load_run(case):
     env = gym.make("dfgym/IRB140Cycle-v0", **ABSENT)
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     cid = base.world.id
-    base.arm.reset(TOOL_UP, np.zeros(6))
-    base._q_ref, base._qd_ref = TOOL_UP.copy(), np.zeros(6)
+    base.arm.reset(case["q"], np.zeros(6))
+    base._q_ref, base._qd_ref = case["q"].copy(), np.zeros(6)
     hold = np.zeros(6)
     obs, _, _, _, info = env.step(hold)
     policy = PassivityController.from_env(env)
@@ -72,36 +123,33 @@ def _load_run(offset_fraction: float, push=(0.0, 0.0, 0.0)):
         recorder.step(obs, info, 0.0)
         states.append(obs)
         free.append(obs["wrench"].copy())
-    centre, top, extent = _top_of_tool(base)
-    # off the axis by a fraction of the top's half width, so the torque is not zero
-    position = [centre[0] + offset_fraction * 0.5 * extent[0], centre[1], top + HALF[2] + 1e-3]
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=HALF, physicsClientId=cid)
-    load = p.createMultiBody(MASS, shape, basePosition=position, physicsClientId=cid)
+    position, push = _placement(base, case)
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=case["half"], physicsClientId=cid)
+    load = p.createMultiBody(case["mass"], shape, basePosition=position.tolist(), physicsClientId=cid)
     p.changeDynamics(load, -1, lateralFriction=1.0, physicsClientId=cid)
     rows = []
     for _ in range(SETTLE + MEASURE):
-        # a known horizontal push on the box (below friction's limit): the tool then holds it too
+        # a known push on the box (below friction's limit): the tool then holds it too
         com, _ = p.getBasePositionAndOrientation(load, physicsClientId=cid)
-        p.applyExternalForce(load, -1, list(push), com, p.WORLD_FRAME, physicsClientId=cid)
+        p.applyExternalForce(load, -1, push.tolist(), com, p.WORLD_FRAME, physicsClientId=cid)
         obs, _, _, _, info = env.step(hold)
         recorder.step(obs, info, 0.0)
         states.append(obs)
         com, _ = p.getBasePositionAndOrientation(load, physicsClientId=cid)
         velocity, _ = p.getBaseVelocity(load, physicsClientId=cid)
-        others = [c[2] for c in p.getContactPoints(bodyA=load, physicsClientId=cid)]
-        links = [c[4] for c in p.getContactPoints(bodyA=load, physicsClientId=cid)]
+        contacts = p.getContactPoints(bodyA=load, physicsClientId=cid)
         rows.append(dict(wrench=obs["wrench"].copy(), com=np.array(com), speed=np.linalg.norm(velocity),
-                         q=obs["q"].copy(), qd=obs["qd"].copy(), others=others, links=links))
+                         q=obs["q"].copy(), qd=obs["qd"].copy(), others=[c[2] for c in contacts],
+                         links=[c[4] for c in contacts], points=np.array([c[6] for c in contacts])))
     record = recorder.record()
     result = dict(free=np.array(free), rows=rows[SETTLE:], record=record, states=states, base=base,
-                  policy=policy, offset=position[0] - centre[0], push=np.array(push))
+                  policy=policy, case=case, mass=case["mass"], push=push)
     return env, result
 
 
-@pytest.fixture(scope="module", params=[(0.0,), (0.4,), (0.0, (2.0, -1.5, 0.0))],
-                ids=["on-axis", "off-axis", "pushed"])
+@pytest.fixture(scope="module", params=list(CASES), ids=list(CASES))
 def load_run(request):
-    env, result = _load_run(*request.param)
+    env, result = _load_run(CASES[request.param])
     yield result
     env.close()
 
@@ -113,32 +161,45 @@ def test_zero_without_contact(load_run):
 def test_force_is_the_weight_and_torque_is_r_cross_f(load_run):
     base = load_run["base"]
     model = base.robot_model
-    g = np.array(GRAVITY)
-    weight = MASS * g + load_run["push"]  # the load pushes the tool with its weight (and the push)
+    mass = load_run["mass"]
+    load = mass * np.array(GRAVITY) + load_run["push"]  # what the load pushes the tool with
+    if load_run["case"]["where"] == "wrist":
+        # on the cylindrical part of the wrist capsule (not its cap, nor link4's), on its top line
+        end, axis, radius, length = _wrist_capsule(base)
+        for row in load_run["rows"]:
+            axial = (row["points"] - end) @ axis
+            radial = np.linalg.norm(row["points"] - end - np.outer(axial, axis), axis=1)
+            assert axial.min() > 0.0 and axial.max() < min(length, 0.03), axial
+            np.testing.assert_allclose(radial, radius, atol=1e-3)
+            assert (row["points"][:, 2] > end[2] + radius - 1e-3).all()
+    worst = np.zeros(2)
     for row in load_run["rows"]:
         # the box rests on the tool only (nothing else holds it), and has come to rest
         assert row["others"] and set(row["others"]) == {base.arm.body}, row["others"]
         assert set(row["links"]) <= base._sensor_links
         assert row["speed"] < 1e-3 and np.abs(row["qd"]).max() < 1e-2
-        np.testing.assert_allclose(row["wrench"][:3], weight, rtol=0, atol=1e-2 * MASS * 9.81)
-        lever = row["com"] - _flange(model, row["q"])
-        expected = np.cross(lever, weight)
-        # With the horizontal push, friction carries load and PyBullet's reported contact points and
-        # forces close the moment balance to about 10 % only (measured 3.4e-3 of 3.4e-2 N m); a
-        # torque about the flange link's centre of mass, 5 mm off the flange, is off by 1.2e-2.
-        slack = 0.15 * np.linalg.norm(np.cross(lever, load_run["push"]))
-        np.testing.assert_allclose(row["wrench"][3:], expected, rtol=0, atol=2e-3 + slack)
-    print(f"\nload offset {load_run['offset']:.4f} m: wrench {np.round(load_run['rows'][-1]['wrench'], 4)}")
+        np.testing.assert_allclose(row["wrench"][:3], load, rtol=0, atol=1e-2 * mass * 9.81)
+        expected = np.cross(row["com"] - _flange(model, row["q"]), load)
+        np.testing.assert_allclose(row["wrench"][3:], expected, rtol=0, atol=2e-3)
+        worst = np.maximum(worst, [np.abs(row["wrench"][:3] - load).max(), np.abs(row["wrench"][3:] - expected).max()])
+    print(f"\nwrench {np.round(load_run['rows'][-1]['wrench'], 4)}; worst |dF| {worst[0]:.1e} N, |dtau| {worst[1]:.1e} N m")
 
 
 def test_torque_is_zero_on_axis_and_not_trivially_zero_off_it(load_run):
-    if load_run["offset"] == 0.0 and not load_run["push"].any():
+    last = load_run["rows"][-1]
+    torque = last["wrench"][3:]
+    lever = last["com"] - _flange(load_run["base"].robot_model, last["q"])
+    if load_run["case"]["where"] == "top":
         # the on-axis load has r parallel to F: no torque (up to the box's placement on the axis)
-        assert np.linalg.norm(load_run["rows"][-1]["wrench"][3:]) < 2e-3
+        assert np.linalg.norm(lever[:2]) < 1e-3
+        assert np.linalg.norm(torque) < 2e-3
         return
-    torque = load_run["rows"][-1]["wrench"][3:]
-    lever = load_run["rows"][-1]["com"] - _flange(load_run["base"].robot_model, load_run["rows"][-1]["q"])
-    assert np.linalg.norm(torque) > 0.2 * (MASS * 9.81 * abs(load_run["offset"]) + np.linalg.norm(np.cross(lever, load_run["push"])))
+    # the plate's centre is AXIAL off the flange along the level wrist: the weight's moment alone
+    # is m g AXIAL (7e-2 N m), and the torque must be the bulk of r x F, not a small residue
+    assert abs(np.linalg.norm(lever[:2]) - AXIAL) < 2e-3
+    expected = np.cross(lever, load_run["mass"] * np.array(GRAVITY) + load_run["push"])
+    assert np.linalg.norm(expected) > 2e-2
+    assert np.linalg.norm(torque) > 0.9 * np.linalg.norm(expected)
 
 
 def _storage_by_hand(obs, gamma=200.0, k_p=0.5, k_o=1.0, zeta=0.1):
