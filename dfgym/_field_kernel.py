@@ -1,0 +1,297 @@
+"""Compiled core of :mod:`dfgym.danger_field` (eq 1-7), one link-point pair at a time.
+
+All arrays are C-contiguous float64 (``danger_field`` normalises them), so every kernel has
+exactly one numba signature. The method is described in the docstring of ``danger_field``.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+
+from dfgym._jit import njit, prange
+
+ORDERS = np.array([2, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 32, 40, 48, 64])
+"""Gauss-Legendre orders with precomputed nodes; a piece gets the smallest one that suffices."""
+_NODES, _WEIGHTS = (np.concatenate(z) for z in zip(*(np.polynomial.legendre.leggauss(n) for n in ORDERS)))
+_START = np.concatenate([[0], np.cumsum(ORDERS)])
+DIGITS = 12.0
+"""Order rule: n >= DIGITS / ln(rho) makes rho^(-2n), the Gauss-Legendre error for a function
+analytic inside the Bernstein ellipse E_rho, at most e^(-2 DIGITS) ~ 4e-11."""
+FAR_NODES = 16  # a pair whose plain pieces in s need at most this many nodes skips the sinh maps
+_TINY = 1e-300  # floor of squared lengths and speeds before division
+_MIN_WIDTH = 0.001  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
+_KINK_WIDTH = 0.5  # and wider ones than this are smooth
+_SERIES = (2.0 / 3.0, -4.0 / 5.0, 6.0 / 7.0)  # (arctan x - x / (1 + x^2)) / x^3 in powers of x^2
+_MAX_SING = 16
+
+
+@njit(error_model="numpy")
+def _bernstein_rho(x: complex) -> float:
+    """rho of the Bernstein ellipse of [-1, 1] through x (foci +-1)."""
+    semi = 0.5 * (abs(x - 1.0) + abs(x + 1.0))
+    return semi + math.sqrt(max(semi * semi - 1.0, 0.0))
+
+
+@njit(error_model="numpy")
+def _order(rho: float) -> int:
+    """Index into ORDERS of the smallest order n with n ln(rho) >= DIGITS (the largest if none)."""
+    need = DIGITS / math.log(rho) if rho > 1.0 else np.inf
+    for k in range(len(ORDERS) - 1):
+        if ORDERS[k] >= need:
+            return k
+    return len(ORDERS) - 1
+
+
+@njit(error_model="numpy")
+def _singularities(eps, lam1, lam3, closed, s0, h2, l2, sv, width_v, out) -> int:
+    """Complex singularities of the integrands in s (one of each conjugate pair) into ``out``.
+
+    Branch points of |d| at s0 +- i h / l, zeros of eps + |d|^lambda (lambda = lambda3 + 1, and
+    lambda1 unless closed) at |d|^2 = eps^(2/lambda) e^(+-i pi (2k + 1) 2 / lambda), and branch
+    points of |v_s| at sv +- i width_v (unless narrower than _MIN_WIDTH: then a corner).
+    """
+    l = math.sqrt(l2)
+    out[0] = complex(s0, math.sqrt(h2) / l)
+    count = 1
+    for which in range(2):
+        lam = lam3 + 1.0 if which == 0 else lam1
+        if which == 1 and (closed or lam1 == lam3 + 1.0):
+            continue
+        k = 0
+        while 2 * k + 1 <= 0.5 * lam and count + 2 <= _MAX_SING - 1:
+            root = cmath.sqrt(eps ** (2.0 / lam) * cmath.exp(2j * math.pi * (2 * k + 1) / lam) - h2) / l
+            for z in (s0 + root, s0 - root):
+                out[count] = z if z.imag >= 0.0 else z.conjugate()
+                count += 1
+            k += 1
+    if width_v >= _MIN_WIDTH:
+        out[count] = complex(sv, width_v)
+        count += 1
+    return count
+
+
+@njit(error_model="numpy")
+def _nodes(pair, centre, width, t_lo, t_hi, order, sinh_map):
+    """Gauss-Legendre sums over one piece, s = centre + width t (or width sinh t), t in [t_lo, t_hi].
+
+    Returns the integrals over the piece of DDF_e (eq 2); alpha s^k and beta s^k, k = 0, 1, 2,
+    the factors of dDDF_e/dqd = (alpha v_s + beta d)^T J_s (eq 5); and, unless lambda1 = 2 (closed
+    form), SDF_e (eq 1) and f s^k with dSDF_e/dr_s = f d.
+    """
+    eps, lam1, lam2, lam3, closed, d02, d0u, l2, dva, dvs, uw, va2, vaw, w2 = pair
+    half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
+    ddf = a0 = a1 = a2 = b0 = b1 = b2 = sdf = f0 = f1 = f2 = 0.0
+    for k in range(_START[order], _START[order + 1]):
+        t = mid + half * _NODES[k]
+        if sinh_map:
+            e = math.exp(t)
+            s = centre + width * 0.5 * (e - 1.0 / e)
+            q = _WEIGHTS[k] * half * width * 0.5 * (e + 1.0 / e)
+        else:
+            s = centre + width * t
+            q = _WEIGHTS[k] * half * width
+        dist2 = max(d02 - s * (2.0 * d0u - s * l2), 0.0)
+        dv = dva + s * (dvs - s * uw)  # d . v_s
+        speed2 = max(va2 + s * (2.0 * vaw + s * w2), 0.0)
+        dist, speed = math.sqrt(dist2), math.sqrt(speed2)
+        inv3 = 1.0 / (eps + (dist2 if lam3 == 1.0 else dist2 ** (0.5 * (lam3 + 1.0))))
+        scaled = inv3 if lam2 == 2.0 else inv3 * speed ** (lam2 - 2.0)  # |v|^(lambda2-2) inv3
+        ddf += q * scaled * speed * (dist * speed + dv)
+        alpha = q * scaled * (lam2 * dist + (lam2 - 1.0) * dv / max(speed, _TINY))
+        beta = q * scaled * speed
+        a0 += alpha
+        a1 += alpha * s
+        a2 += alpha * s * s
+        b0 += beta
+        b1 += beta * s
+        b2 += beta * s * s
+        if not closed:
+            power = dist2 ** (0.5 * lam1 - 1.0)
+            sdf_e = 1.0 / (eps + power * dist2)
+            sdf += q * sdf_e
+            f = q * lam1 * power * sdf_e * sdf_e
+            f0 += f
+            f1 += f * s
+            f2 += f * s * s
+    return ddf, a0, a1, a2, b0, b1, b2, sdf, f0, f1, f2
+
+
+@njit(error_model="numpy")
+def _add(total, part):
+    return (
+        total[0] + part[0], total[1] + part[1], total[2] + part[2], total[3] + part[3],
+        total[4] + part[4], total[5] + part[5], total[6] + part[6], total[7] + part[7],
+        total[8] + part[8], total[9] + part[9], total[10] + part[10],
+    )
+
+
+@njit(error_model="numpy")
+def _plain_pieces(sing, count, corner, cuts, orders) -> int:
+    """Pieces of [0, 1] in s (cut at a corner of |v_s|) and their orders; total node count."""
+    n_pieces = 2 if 0.0 < corner < 1.0 else 1
+    cuts[0], cuts[n_pieces] = 0.0, 1.0
+    if n_pieces == 2:
+        cuts[1] = corner
+    nodes = 0
+    for p in range(n_pieces):
+        half, mid = 0.5 * (cuts[p + 1] - cuts[p]), 0.5 * (cuts[p + 1] + cuts[p])
+        rho = np.inf
+        for i in range(count):
+            rho = min(rho, _bernstein_rho((sing[i] - mid) / half))
+        orders[p] = _order(rho)
+        nodes += ORDERS[orders[p]]
+    return nodes
+
+
+@njit(error_model="numpy")
+def _mapped_order(sing, count, centre, width, t_lo, t_hi) -> int:
+    """Order for a piece [t_lo, t_hi] of the map s = centre + width sinh t: the singularities
+    s* map to asinh((s* - centre) / width), and to i pi - that (|Im| >= pi - Im, a lower bound)."""
+    half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
+    rho = np.inf
+    for i in range(count):
+        tau = cmath.asinh((sing[i] - centre) / width)
+        rho = min(rho, _bernstein_rho((tau - mid) / half))
+        mirror = (math.pi - tau.imag) / half
+        rho = min(rho, mirror + math.sqrt(mirror * mirror + 1.0))
+    return _order(rho)
+
+
+@njit(error_model="numpy")
+def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders):
+    """Integrals of eq 1-5 over the segment (see ``_nodes``), on pieces with error-controlled orders."""
+    eps, lam1, lam2, lam3 = pair[0], pair[1], pair[2], pair[3]
+    l2 = pair[7]
+    corner = sv if width_v < _MIN_WIDTH else -1.0
+    total = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if _plain_pieces(sing, count, corner, cuts, orders) <= FAR_NODES:
+        n_pieces = 2 if 0.0 < corner < 1.0 else 1
+        for p in range(n_pieces):
+            total = _add(total, _nodes(pair, 0.0, 1.0, cuts[p], cuts[p + 1], orders[p], False))
+        return total
+    # Sinh maps about the kinks at the projection s0 and at the slowest point sv (module
+    # docstring of danger_field); the one whose kink (clipped to [0, 1]) comes first covers [0, split].
+    lam = max(lam1, lam3 + 1.0)
+    width_d = math.sqrt((h2 + eps ** (2.0 / lam)) / l2)
+    s0c = min(max(s0, 0.0), 1.0)
+    own_map = _MIN_WIDTH <= width_v < _KINK_WIDTH
+    kink1, centre1, width1 = s0c, s0, width_d
+    kink2 = min(max(sv, 0.0), 1.0) if width_v < _KINK_WIDTH else s0c
+    centre2, width2 = (sv, width_v) if own_map else (s0, width_d)
+    gap = s0 - centre2  # no map wider than its distance to the other kink
+    width1, width2 = min(width1, math.hypot(gap, width2)), min(width2, math.hypot(gap, width1))
+    if not s0c <= kink2:
+        kink1, centre1, width1, kink2, centre2, width2 = kink2, centre2, width2, kink1, centre1, width1
+    split = 0.5 * (kink1 + kink2)
+    for start, kink, stop, centre, width in ((0.0, kink1, split, centre1, width1), (split, kink2, 1.0, centre2, width2)):
+        cut = kink if start < kink < stop else 0.5 * (start + stop)  # cut at the kink, or in the middle
+        t0 = math.asinh((start - centre) / width)
+        t1 = math.asinh((cut - centre) / width)
+        t2 = math.asinh((stop - centre) / width)
+        for t_lo, t_hi in ((t0, t1), (t1, t2)):
+            if t_hi > t_lo:
+                order = _mapped_order(sing, count, centre, width, t_lo, t_hi)
+                total = _add(total, _nodes(pair, centre, width, t_lo, t_hi, order, True))
+    return total
+
+
+@njit(error_model="numpy")
+def _dot3(x, y) -> float:
+    return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+
+
+@njit(error_model="numpy")
+def _static_closed_form(eps, l2, d02, d0u):
+    """SDF for lambda1 = 2 (eq 1 integrated in closed form) and the coefficients of dSDF/da on
+    d0, -u and of dSDF/db on d0, -u (docstring of danger_field)."""
+    q0 = eps + d02  # eps + |d0|^2, d0 = r_j - a
+    e = q0 - d0u  # eps + d0 . d1, d1 = r_j - b
+    q1 = e + (l2 - d0u)  # eps + |d1|^2
+    q01 = q0 * q1
+    k2 = max(l2 * q0 - d0u * d0u, _TINY)  # |d0 x u|^2 + eps l^2
+    k = math.sqrt(k2)
+    ratio = math.atan2(k, e) / k
+    if 1e4 * k2 < e * abs(e):  # k^2 / e^2 < 1e-4, e > 0: c from its series
+        x2 = k2 / (e * e)
+        c = (_SERIES[0] + x2 * (_SERIES[1] + x2 * _SERIES[2])) / (e * e * e)
+    else:
+        c = (ratio - e / q01) / k2
+    cross = 1.0 / q01 - c * e  # on d1 of dSDF/da and on d0 of dSDF/db
+    return ratio, cross + c * q1, cross, cross + c * q0, c * q0
+
+
+@njit(error_model="numpy")
+def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd) -> float:
+    """Danger field of one configuration into preallocated outputs; returns the sum of all outputs.
+
+    a, b (L, 3); ja, jb (L, 3, n); qd (n,); points (m, 3); sdf, ddf (m,); grad_sdf, ddf_dqd (m, n).
+    """
+    n_links, n_joints, n_points = a.shape[0], qd.shape[0], points.shape[0]
+    closed = lam1 == 2.0
+    sing = np.empty(_MAX_SING, dtype=np.complex128)
+    cuts = np.empty(3)
+    orders = np.empty(2, dtype=np.int64)
+    sdf[:] = 0.0
+    ddf[:] = 0.0
+    grad_sdf[:] = 0.0
+    ddf_dqd[:] = 0.0
+    va, w, u, d0 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    end_a, end_b = np.empty((2, 3)), np.empty((2, 3))
+    for i in range(n_links):
+        for x in range(3):
+            va[x] = 0.0
+            vb = 0.0
+            for j in range(n_joints):
+                va[x] += ja[i, x, j] * qd[j]
+                vb += jb[i, x, j] * qd[j]
+            w[x] = vb - va[x]
+            u[x] = b[i, x] - a[i, x]
+        l2 = max(_dot3(u, u), _TINY)
+        va2, vaw, w2, uva, uw = _dot3(va, va), _dot3(va, w), _dot3(w, w), _dot3(u, va), _dot3(u, w)
+        w2_safe = max(w2, _TINY)
+        sv = -vaw / w2_safe  # slowest point of the link and the width of |v_s|'s kink there
+        width_v = math.sqrt(max(va2 * w2 - vaw * vaw, 0.0)) / w2_safe
+        for p in range(n_points):
+            for x in range(3):
+                d0[x] = points[p, x] - a[i, x]
+            d02, d0u, dva, dw = _dot3(d0, d0), _dot3(d0, u), _dot3(d0, va), _dot3(d0, w)
+            s0 = d0u / l2
+            h2 = max(d02 - s0 * d0u, 0.0)  # squared distance from the line
+            pair = (eps, lam1, lam2, lam3, closed, d02, d0u, l2, dva, dw - uva, uw, va2, vaw, w2)
+            count = _singularities(eps, lam1, lam3, closed, s0, h2, l2, sv, width_v, sing)
+            mom = _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders)
+            if closed:
+                sdf_p, ca0, ca1, cb0, cb1 = _static_closed_form(eps, l2, d02, d0u)
+            else:
+                sdf_p, ca0, ca1, cb0, cb1 = mom[7], mom[8] - mom[9], mom[9] - mom[10], mom[9], mom[10]
+            sdf[p] += sdf_p
+            ddf[p] += mom[0]
+            # Gradients: int g(s) x(s) . ((1 - s) J_a + s J_b) ds with x = d0 - s u (f, beta) or
+            # va + s w (alpha): end vectors from the moments; row 0 SDF, row 1 DDF.
+            for x in range(3):
+                end_a[0, x] = ca0 * d0[x] - ca1 * u[x]
+                end_b[0, x] = cb0 * d0[x] - cb1 * u[x]
+                end_a[1, x] = (mom[4] - mom[5]) * d0[x] - (mom[5] - mom[6]) * u[x] + (mom[1] - mom[2]) * va[x] + (mom[2] - mom[3]) * w[x]
+                end_b[1, x] = mom[5] * d0[x] - mom[6] * u[x] + mom[2] * va[x] + mom[3] * w[x]
+            for j in range(n_joints):
+                gs = gd = 0.0
+                for x in range(3):
+                    gs += end_a[0, x] * ja[i, x, j] + end_b[0, x] * jb[i, x, j]
+                    gd += end_a[1, x] * ja[i, x, j] + end_b[1, x] * jb[i, x, j]
+                grad_sdf[p, j] += gs
+                ddf_dqd[p, j] += gd
+    return sdf.sum() + ddf.sum() + grad_sdf.sum() + ddf_dqd.sum()
+
+
+@njit(error_model="numpy", parallel=True)
+def field_batch(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd) -> float:
+    """``field_one`` over a leading batch axis B, in parallel; points (B or 1, m, 3)."""
+    shared = points.shape[0] == 1
+    total = 0.0
+    for c in prange(a.shape[0]):
+        pts = points[0] if shared else points[c]
+        total += field_one(eps, lam1, lam2, lam3, a[c], b[c], ja[c], jb[c], qd[c], pts, sdf[c], ddf[c], grad_sdf[c], ddf_dqd[c])
+    return total
