@@ -20,12 +20,14 @@ _START = np.concatenate([[0], np.cumsum(ORDERS)])
 DIGITS = 12.0
 """Order rule: n >= DIGITS / ln(rho) makes rho^(-2n), the Gauss-Legendre error for a function
 analytic inside the Bernstein ellipse E_rho, at most e^(-2 DIGITS) ~ 4e-11."""
-FAR_NODES = 16  # a pair whose plain pieces in s need at most this many nodes skips the sinh maps
+FAR_NODES = 40  # a pair whose plain pieces in s need at most this many nodes skips the sinh maps
 _TINY = 1e-300  # floor of squared lengths and speeds before division
 _MIN_WIDTH = 0.001  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
 _KINK_WIDTH = 0.5  # and wider ones than this are smooth
 _SERIES = (2.0 / 3.0, -4.0 / 5.0, 6.0 / 7.0)  # (arctan x - x / (1 + x^2)) / x^3 in powers of x^2
-_MAX_SING = 16
+_GRADED_MIN = 16.0  # least order of graded pieces, whose integrands keep an algebraic end point
+_CUBE_ROOTS = (1.0 + 0.0j, complex(-0.5, 0.75**0.5), complex(-0.5, -(0.75**0.5)))
+_MAX_ZEROS = 8  # of eps + |d|^lambda in the principal sheet: lambda1, lambda3 + 1 up to 14
 
 
 @njit(error_model="numpy")
@@ -36,9 +38,9 @@ def _bernstein_rho(x: complex) -> float:
 
 
 @njit(error_model="numpy")
-def _order(rho: float) -> int:
-    """Index into ORDERS of the smallest order n with n ln(rho) >= DIGITS (the largest if none)."""
-    need = DIGITS / math.log(rho) if rho > 1.0 else np.inf
+def _order(rho: float, least: float) -> int:
+    """Index into ORDERS of the smallest order n >= least with n ln(rho) >= DIGITS (else the largest)."""
+    need = max(DIGITS / math.log(rho) if rho > 1.0 else np.inf, least)
     for k in range(len(ORDERS) - 1):
         if ORDERS[k] >= need:
             return k
@@ -46,27 +48,38 @@ def _order(rho: float) -> int:
 
 
 @njit(error_model="numpy")
-def _singularities(eps, lam1, lam3, closed, s0, h2, l2, sv, width_v, out) -> int:
-    """Complex singularities of the integrands in s (one of each conjugate pair) into ``out``.
-
-    Branch points of |d| at s0 +- i h / l, zeros of eps + |d|^lambda (lambda = lambda3 + 1, and
-    lambda1 unless closed) at |d|^2 = eps^(2/lambda) e^(+-i pi (2k + 1) 2 / lambda), and branch
-    points of |v_s| at sv +- i width_v (unless narrower than _MIN_WIDTH: then a corner).
-    """
-    l = math.sqrt(l2)
-    out[0] = complex(s0, math.sqrt(h2) / l)
-    count = 1
+def _field_zeros(eps, lam1, lam3, closed, out) -> int:
+    """Values of |d|^2 where eps + |d|^lambda = 0 (lambda = lambda3 + 1, and lambda1 unless
+    closed): eps^(2/lambda) e^(i pi (2k + 1) 2 / lambda) for 2k + 1 <= lambda / 2, into ``out``."""
+    count = 0
     for which in range(2):
         lam = lam3 + 1.0 if which == 0 else lam1
         if which == 1 and (closed or lam1 == lam3 + 1.0):
             continue
         k = 0
-        while 2 * k + 1 <= 0.5 * lam and count + 2 <= _MAX_SING - 1:
-            root = cmath.sqrt(eps ** (2.0 / lam) * cmath.exp(2j * math.pi * (2 * k + 1) / lam) - h2) / l
-            for z in (s0 + root, s0 - root):
-                out[count] = z if z.imag >= 0.0 else z.conjugate()
-                count += 1
+        while 2 * k + 1 <= 0.5 * lam and count < len(out):
+            out[count] = eps ** (2.0 / lam) * cmath.exp(2j * math.pi * (2 * k + 1) / lam)
+            count += 1
             k += 1
+    return count
+
+
+@njit(error_model="numpy")
+def _singularities(zeros, n_zeros, s0, h2, l2, sv, width_v, out) -> int:
+    """Complex singularities of the integrands in s (one of each conjugate pair) into ``out``:
+    branch points of |d| at s0 +- i h / l, zeros of eps + |d|^lambda where |d|^2 = ``zeros``
+    (``_field_zeros``), branch points of |v_s| at sv +- i width_v (unless narrower than
+    _MIN_WIDTH: then a corner). Returns their number; that of |v_s| comes last."""
+    l = math.sqrt(l2)
+    out[0] = complex(s0, math.sqrt(h2) / l)
+    count = 1
+    for k in range(n_zeros):
+        root = cmath.sqrt(zeros[k] - h2) / l
+        out[count] = s0 + root if root.imag >= 0.0 else s0 + root.conjugate()
+        count += 1
+        if root.real != 0.0:  # s0 - root is the mirror image, not the conjugate
+            out[count] = s0 - root.conjugate() if root.imag >= 0.0 else s0 - root
+            count += 1
     if width_v >= _MIN_WIDTH:
         out[count] = complex(sv, width_v)
         count += 1
@@ -74,8 +87,9 @@ def _singularities(eps, lam1, lam3, closed, s0, h2, l2, sv, width_v, out) -> int
 
 
 @njit(error_model="numpy")
-def _nodes(pair, centre, width, t_lo, t_hi, order, sinh_map):
-    """Gauss-Legendre sums over one piece, s = centre + width t (or width sinh t), t in [t_lo, t_hi].
+def _nodes(pair, centre, width, t_lo, t_hi, order, sinh_map, grade):
+    """Gauss-Legendre sums over one piece, s = centre + width t (or width sinh t), t in [t_lo, t_hi],
+    with t graded as the cube of the node variable towards t_lo (``grade`` 1) or t_hi (-1).
 
     Returns the integrals over the piece of DDF_e (eq 2); alpha s^k and beta s^k, k = 0, 1, 2,
     the factors of dDDF_e/dqd = (alpha v_s + beta d)^T J_s (eq 5); and, unless lambda1 = 2 (closed
@@ -83,16 +97,21 @@ def _nodes(pair, centre, width, t_lo, t_hi, order, sinh_map):
     """
     eps, lam1, lam2, lam3, closed, d02, d0u, l2, dva, dvs, uw, va2, vaw, w2 = pair
     half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
+    t_c, span = (t_lo, t_hi - t_lo) if grade > 0 else (t_hi, t_lo - t_hi)
     ddf = a0 = a1 = a2 = b0 = b1 = b2 = sdf = f0 = f1 = f2 = 0.0
     for k in range(_START[order], _START[order + 1]):
-        t = mid + half * _NODES[k]
+        if grade == 0:
+            t, q = mid + half * _NODES[k], _WEIGHTS[k] * half
+        else:
+            y = 0.5 * (1.0 + _NODES[k])
+            t, q = t_c + span * y * y * y, _WEIGHTS[k] * 1.5 * abs(span) * y * y
         if sinh_map:
             e = math.exp(t)
             s = centre + width * 0.5 * (e - 1.0 / e)
-            q = _WEIGHTS[k] * half * width * 0.5 * (e + 1.0 / e)
+            q *= width * 0.5 * (e + 1.0 / e)
         else:
             s = centre + width * t
-            q = _WEIGHTS[k] * half * width
+            q *= width
         dist2 = max(d02 - s * (2.0 * d0u - s * l2), 0.0)
         dv = dva + s * (dvs - s * uw)  # d . v_s
         speed2 = max(va2 + s * (2.0 * vaw + s * w2), 0.0)
@@ -129,51 +148,78 @@ def _add(total, part):
 
 
 @njit(error_model="numpy")
-def _plain_pieces(sing, count, corner, cuts, orders) -> int:
-    """Pieces of [0, 1] in s (cut at a corner of |v_s|) and their orders; total node count."""
-    n_pieces = 2 if 0.0 < corner < 1.0 else 1
-    cuts[0], cuts[n_pieces] = 0.0, 1.0
-    if n_pieces == 2:
-        cuts[1] = corner
-    nodes = 0
-    for p in range(n_pieces):
-        half, mid = 0.5 * (cuts[p + 1] - cuts[p]), 0.5 * (cuts[p + 1] + cuts[p])
-        rho = np.inf
-        for i in range(count):
-            rho = min(rho, _bernstein_rho((sing[i] - mid) / half))
-        orders[p] = _order(rho)
-        nodes += ORDERS[orders[p]]
-    return nodes
-
-
-@njit(error_model="numpy")
-def _mapped_order(sing, count, centre, width, t_lo, t_hi) -> int:
-    """Order for a piece [t_lo, t_hi] of the map s = centre + width sinh t: the singularities
-    s* map to asinh((s* - centre) / width), and to i pi - that (|Im| >= pi - Im, a lower bound)."""
-    half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
+def _piece_order(taus, count, t_lo, t_hi, grade, mirror) -> int:
+    """Index into ORDERS for a piece [t_lo, t_hi] (graded as in ``_nodes``) whose integrand is
+    singular at ``taus`` and, for a sinh map (``mirror``), at i pi - taus."""
     rho = np.inf
+    if grade == 0:
+        half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
+        for i in range(count):
+            rho = min(rho, _bernstein_rho((taus[i] - mid) / half))
+            if mirror:  # |Im(i pi - tau)| / half bounds that rho from below
+                y = (math.pi - taus[i].imag) / half
+                rho = min(rho, y + math.sqrt(y * y + 1.0))
+        return _order(rho, 0.0)
+    t_c, span = (t_lo, t_hi - t_lo) if grade > 0 else (t_hi, t_lo - t_hi)
     for i in range(count):
-        tau = cmath.asinh((sing[i] - centre) / width)
-        rho = min(rho, _bernstein_rho((tau - mid) / half))
-        mirror = (math.pi - tau.imag) / half
-        rho = min(rho, mirror + math.sqrt(mirror * mirror + 1.0))
-    return _order(rho)
+        for k in range(2 if mirror else 1):
+            tau = taus[i] if k == 0 else complex(-taus[i].real, math.pi - taus[i].imag)
+            root = cmath.exp(cmath.log((tau - t_c) / span) / 3.0)  # the node variable is a cube root
+            for unit in _CUBE_ROOTS:
+                rho = min(rho, _bernstein_rho(2.0 * root * unit - 1.0))
+    return _order(rho, _GRADED_MIN)
 
 
 @njit(error_model="numpy")
-def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders):
-    """Integrals of eq 1-5 over the segment (see ``_nodes``), on pieces with error-controlled orders."""
+def _map_taus(sing, count, centre, width, taus):
+    """The singularities s* in the variable t of the map s = centre + width sinh t."""
+    for i in range(count):
+        taus[i] = cmath.asinh((sing[i] - centre) / width)
+
+
+@njit(error_model="numpy")
+def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, taus):
+    """Integrals of eq 1-5 over the segment (see ``_nodes``), on pieces with error-controlled orders.
+
+    Tried in turn: plain pieces in s, one sinh map about sv, two sinh maps about s0 and sv.
+    """
     eps, lam1, lam2, lam3 = pair[0], pair[1], pair[2], pair[3]
     l2 = pair[7]
-    corner = sv if width_v < _MIN_WIDTH else -1.0
+    corner = width_v < _MIN_WIDTH
+    # Where |v_s| vanishes on the segment, |v_s|^(lambda2 - 2) is not smooth for non-integer
+    # lambda2: the pieces that end there are graded.
+    graded = corner and lam2 != math.floor(lam2) and -_MIN_WIDTH <= sv <= 1.0 + _MIN_WIDTH
+    s_corner = min(max(sv, 0.0), 1.0) if graded else np.nan
     total = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if _plain_pieces(sing, count, corner, cuts, orders) <= FAR_NODES:
-        n_pieces = 2 if 0.0 < corner < 1.0 else 1
+    n_pieces = 2 if corner and 0.0 < sv < 1.0 else 1
+    cuts[0], cuts[1], cuts[n_pieces] = 0.0, sv, 1.0
+    nodes = 0
+    for p in range(n_pieces):
+        grades[p] = 1 if cuts[p] == s_corner else (-1 if cuts[p + 1] == s_corner else 0)
+        orders[p] = _piece_order(sing, count, cuts[p], cuts[p + 1], grades[p], False)
+        nodes += ORDERS[orders[p]]
+    if nodes <= FAR_NODES:
         for p in range(n_pieces):
-            total = _add(total, _nodes(pair, 0.0, 1.0, cuts[p], cuts[p + 1], orders[p], False))
+            total = _add(total, _nodes(pair, 0.0, 1.0, cuts[p], cuts[p + 1], orders[p], False, grades[p]))
         return total
-    # Sinh maps about the kinks at the projection s0 and at the slowest point sv (module
-    # docstring of danger_field); the one whose kink (clipped to [0, 1]) comes first covers [0, split].
+    # With s = sv + width_v sinh t, |v_s| ds = |w| width_v^2 cosh^2 t dt: its branch points
+    # are gone for integer lambda2 (the last singularity), at t = +-i pi/2 otherwise.
+    cancels = lam2 == math.floor(lam2) and not corner
+    if not corner:
+        _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
+        cuts[0], cuts[2] = math.asinh(-sv / width_v), math.asinh((1.0 - sv) / width_v)
+        n_pieces = 2 if cuts[0] < 0.0 < cuts[2] else 1
+        cuts[1] = 0.0 if n_pieces == 2 else cuts[2]
+        nodes = 0
+        for p in range(n_pieces):
+            orders[p] = _piece_order(taus, count - 1 if cancels else count, cuts[p], cuts[p + 1], 0, True)
+            nodes += ORDERS[orders[p]]
+        if nodes <= FAR_NODES:
+            for p in range(n_pieces):
+                total = _add(total, _nodes(pair, sv, width_v, cuts[p], cuts[p + 1], orders[p], True, 0))
+            return total
+    # Sinh maps about the kinks at the projection s0 and at the slowest point sv (docstring of
+    # danger_field); the one whose kink (clipped to [0, 1]) comes first covers [0, split].
     lam = max(lam1, lam3 + 1.0)
     width_d = math.sqrt((h2 + eps ** (2.0 / lam)) / l2)
     s0c = min(max(s0, 0.0), 1.0)
@@ -188,13 +234,14 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders):
     split = 0.5 * (kink1 + kink2)
     for start, kink, stop, centre, width in ((0.0, kink1, split, centre1, width1), (split, kink2, 1.0, centre2, width2)):
         cut = kink if start < kink < stop else 0.5 * (start + stop)  # cut at the kink, or in the middle
-        t0 = math.asinh((start - centre) / width)
-        t1 = math.asinh((cut - centre) / width)
-        t2 = math.asinh((stop - centre) / width)
-        for t_lo, t_hi in ((t0, t1), (t1, t2)):
+        n_sing = count - 1 if cancels and centre == sv and width == width_v else count
+        _map_taus(sing, n_sing, centre, width, taus)
+        for s_lo, s_hi in ((start, cut), (cut, stop)):
+            t_lo, t_hi = math.asinh((s_lo - centre) / width), math.asinh((s_hi - centre) / width)
             if t_hi > t_lo:
-                order = _mapped_order(sing, count, centre, width, t_lo, t_hi)
-                total = _add(total, _nodes(pair, centre, width, t_lo, t_hi, order, True))
+                grade = 1 if s_lo == s_corner else (-1 if s_hi == s_corner else 0)
+                order = _piece_order(taus, n_sing, t_lo, t_hi, grade, True)
+                total = _add(total, _nodes(pair, centre, width, t_lo, t_hi, order, True, grade))
     return total
 
 
@@ -231,9 +278,11 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
     """
     n_links, n_joints, n_points = a.shape[0], qd.shape[0], points.shape[0]
     closed = lam1 == 2.0
-    sing = np.empty(_MAX_SING, dtype=np.complex128)
+    zeros = np.empty(_MAX_ZEROS, dtype=np.complex128)
+    n_zeros = _field_zeros(eps, lam1, lam3, closed, zeros)
+    sing, taus = np.empty(2 * _MAX_ZEROS + 2, dtype=np.complex128), np.empty(2 * _MAX_ZEROS + 2, dtype=np.complex128)
     cuts = np.empty(3)
-    orders = np.empty(2, dtype=np.int64)
+    orders, grades = np.empty(2, dtype=np.int64), np.empty(2, dtype=np.int64)
     sdf[:] = 0.0
     ddf[:] = 0.0
     grad_sdf[:] = 0.0
@@ -261,8 +310,8 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
             s0 = d0u / l2
             h2 = max(d02 - s0 * d0u, 0.0)  # squared distance from the line
             pair = (eps, lam1, lam2, lam3, closed, d02, d0u, l2, dva, dw - uva, uw, va2, vaw, w2)
-            count = _singularities(eps, lam1, lam3, closed, s0, h2, l2, sv, width_v, sing)
-            mom = _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders)
+            count = _singularities(zeros, n_zeros, s0, h2, l2, sv, width_v, sing)
+            mom = _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, taus)
             if closed:
                 sdf_p, ca0, ca1, cb0, cb1 = _static_closed_form(eps, l2, d02, d0u)
             else:
