@@ -20,7 +20,10 @@ _START = np.concatenate([[0], np.cumsum(ORDERS)])
 DIGITS = 12.0
 """Order rule: n >= DIGITS / ln(rho) makes rho^(-2n), the Gauss-Legendre error for a function
 analytic inside the Bernstein ellipse E_rho, at most e^(-2 DIGITS) ~ 4e-11."""
-FAR_NODES = 40  # a pair whose plain pieces in s need at most this many nodes skips the sinh maps
+_SEMI_MIN = np.cosh(DIGITS / ORDERS)  # the rule as a least semi-major axis (rho + 1/rho) / 2
+FAR_NODES = 40  # pairs needing more nodes with plain pieces or the map about sv get two maps
+CHEAP_NODES = 12  # plain pieces with at most this many nodes are taken without trying the map
+_MAPPED_COST = 8  # the map's extra work (complex asinh of the singularities) in nodes
 _TINY = 1e-300  # floor of squared lengths and speeds before division
 _MIN_WIDTH = 0.001  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
 _KINK_WIDTH = 0.5  # and wider ones than this are smooth
@@ -31,18 +34,17 @@ _MAX_ZEROS = 8  # of eps + |d|^lambda in the principal sheet: lambda1, lambda3 +
 
 
 @njit(error_model="numpy")
-def _bernstein_rho(x: complex) -> float:
-    """rho of the Bernstein ellipse of [-1, 1] through x (foci +-1)."""
-    semi = 0.5 * (abs(x - 1.0) + abs(x + 1.0))
-    return semi + math.sqrt(max(semi * semi - 1.0, 0.0))
+def _semi_axis(x: complex) -> float:
+    """Semi-major axis (rho + 1/rho) / 2 of the Bernstein ellipse E_rho of [-1, 1] through x."""
+    return 0.5 * (math.sqrt((x.real - 1.0) ** 2 + x.imag**2) + math.sqrt((x.real + 1.0) ** 2 + x.imag**2))
 
 
 @njit(error_model="numpy")
-def _order(rho: float, least: float) -> int:
-    """Index into ORDERS of the smallest order n >= least with n ln(rho) >= DIGITS (else the largest)."""
-    need = max(DIGITS / math.log(rho) if rho > 1.0 else np.inf, least)
+def _order(semi: float, least: float) -> int:
+    """Index into ORDERS of the smallest order n >= least with n ln(rho) >= DIGITS, rho the
+    Bernstein parameter of the semi-major axis ``semi`` (the largest order if none)."""
     for k in range(len(ORDERS) - 1):
-        if ORDERS[k] >= need:
+        if ORDERS[k] >= least and semi >= _SEMI_MIN[k]:
             return k
     return len(ORDERS) - 1
 
@@ -151,23 +153,23 @@ def _add(total, part):
 def _piece_order(taus, count, t_lo, t_hi, grade, mirror) -> int:
     """Index into ORDERS for a piece [t_lo, t_hi] (graded as in ``_nodes``) whose integrand is
     singular at ``taus`` and, for a sinh map (``mirror``), at i pi - taus."""
-    rho = np.inf
+    semi = np.inf
     if grade == 0:
         half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
         for i in range(count):
-            rho = min(rho, _bernstein_rho((taus[i] - mid) / half))
-            if mirror:  # |Im(i pi - tau)| / half bounds that rho from below
+            semi = min(semi, _semi_axis((taus[i] - mid) / half))
+            if mirror:  # |Im(i pi - tau)| / half bounds that ellipse from below
                 y = (math.pi - taus[i].imag) / half
-                rho = min(rho, y + math.sqrt(y * y + 1.0))
-        return _order(rho, 0.0)
+                semi = min(semi, math.sqrt(y * y + 1.0))
+        return _order(semi, 0.0)
     t_c, span = (t_lo, t_hi - t_lo) if grade > 0 else (t_hi, t_lo - t_hi)
     for i in range(count):
         for k in range(2 if mirror else 1):
             tau = taus[i] if k == 0 else complex(-taus[i].real, math.pi - taus[i].imag)
             root = cmath.exp(cmath.log((tau - t_c) / span) / 3.0)  # the node variable is a cube root
             for unit in _CUBE_ROOTS:
-                rho = min(rho, _bernstein_rho(2.0 * root * unit - 1.0))
-    return _order(rho, _GRADED_MIN)
+                semi = min(semi, _semi_axis(2.0 * root * unit - 1.0))
+    return _order(semi, _GRADED_MIN)
 
 
 @njit(error_model="numpy")
@@ -181,7 +183,8 @@ def _map_taus(sing, count, centre, width, taus):
 def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, taus):
     """Integrals of eq 1-5 over the segment (see ``_nodes``), on pieces with error-controlled orders.
 
-    Tried in turn: plain pieces in s, one sinh map about sv, two sinh maps about s0 and sv.
+    Plain pieces in s or one sinh map about sv, whichever needs fewer nodes, if at most
+    FAR_NODES; else two sinh maps about s0 and sv.
     """
     eps, lam1, lam2, lam3 = pair[0], pair[1], pair[2], pair[3]
     l2 = pair[7]
@@ -191,33 +194,34 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
     graded = corner and lam2 != math.floor(lam2) and -_MIN_WIDTH <= sv <= 1.0 + _MIN_WIDTH
     s_corner = min(max(sv, 0.0), 1.0) if graded else np.nan
     total = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    n_pieces = 2 if corner and 0.0 < sv < 1.0 else 1
-    cuts[0], cuts[1], cuts[n_pieces] = 0.0, sv, 1.0
-    nodes = 0
-    for p in range(n_pieces):
+    n_plain = 2 if corner and 0.0 < sv < 1.0 else 1  # plain pieces: cuts[:3], orders[:2]
+    cuts[0], cuts[1], cuts[n_plain] = 0.0, sv, 1.0
+    plain = 0
+    for p in range(n_plain):
         grades[p] = 1 if cuts[p] == s_corner else (-1 if cuts[p + 1] == s_corner else 0)
         orders[p] = _piece_order(sing, count, cuts[p], cuts[p + 1], grades[p], False)
-        nodes += ORDERS[orders[p]]
-    if nodes <= FAR_NODES:
-        for p in range(n_pieces):
-            total = _add(total, _nodes(pair, 0.0, 1.0, cuts[p], cuts[p + 1], orders[p], False, grades[p]))
-        return total
+        plain += ORDERS[orders[p]]
     # With s = sv + width_v sinh t, |v_s| ds = |w| width_v^2 cosh^2 t dt: its branch points
     # are gone for integer lambda2 (the last singularity), at t = +-i pi/2 otherwise.
     cancels = lam2 == math.floor(lam2) and not corner
-    if not corner:
+    n_mapped, mapped = 0, _MAPPED_COST + plain  # pieces of that map: cuts[3:], orders[2:]
+    if plain > CHEAP_NODES and not corner:
         _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
-        cuts[0], cuts[2] = math.asinh(-sv / width_v), math.asinh((1.0 - sv) / width_v)
-        n_pieces = 2 if cuts[0] < 0.0 < cuts[2] else 1
-        cuts[1] = 0.0 if n_pieces == 2 else cuts[2]
-        nodes = 0
-        for p in range(n_pieces):
-            orders[p] = _piece_order(taus, count - 1 if cancels else count, cuts[p], cuts[p + 1], 0, True)
-            nodes += ORDERS[orders[p]]
-        if nodes <= FAR_NODES:
-            for p in range(n_pieces):
-                total = _add(total, _nodes(pair, sv, width_v, cuts[p], cuts[p + 1], orders[p], True, 0))
-            return total
+        cuts[3], cuts[5] = math.asinh(-sv / width_v), math.asinh((1.0 - sv) / width_v)
+        n_mapped = 2 if cuts[3] < 0.0 < cuts[5] else 1
+        cuts[4] = 0.0 if n_mapped == 2 else cuts[5]
+        mapped = _MAPPED_COST
+        for p in range(n_mapped):
+            orders[2 + p] = _piece_order(taus, count - 1 if cancels else count, cuts[3 + p], cuts[4 + p], 0, True)
+            mapped += ORDERS[orders[2 + p]]
+    if plain <= min(FAR_NODES, mapped):
+        for p in range(n_plain):
+            total = _add(total, _nodes(pair, 0.0, 1.0, cuts[p], cuts[p + 1], orders[p], False, grades[p]))
+        return total
+    if mapped <= FAR_NODES + _MAPPED_COST:
+        for p in range(n_mapped):
+            total = _add(total, _nodes(pair, sv, width_v, cuts[3 + p], cuts[4 + p], orders[2 + p], True, 0))
+        return total
     # Sinh maps about the kinks at the projection s0 and at the slowest point sv (docstring of
     # danger_field); the one whose kink (clipped to [0, 1]) comes first covers [0, split].
     lam = max(lam1, lam3 + 1.0)
@@ -281,8 +285,8 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
     zeros = np.empty(_MAX_ZEROS, dtype=np.complex128)
     n_zeros = _field_zeros(eps, lam1, lam3, closed, zeros)
     sing, taus = np.empty(2 * _MAX_ZEROS + 2, dtype=np.complex128), np.empty(2 * _MAX_ZEROS + 2, dtype=np.complex128)
-    cuts = np.empty(3)
-    orders, grades = np.empty(2, dtype=np.int64), np.empty(2, dtype=np.int64)
+    cuts = np.empty(6)
+    orders, grades = np.empty(4, dtype=np.int64), np.empty(2, dtype=np.int64)
     sdf[:] = 0.0
     ddf[:] = 0.0
     grad_sdf[:] = 0.0

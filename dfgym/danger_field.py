@@ -149,11 +149,13 @@ _ARGS = ("a", "b", "ja", "jb", "qd", "points")
 
 def _as_float_array(name: str, value) -> np.ndarray:
     """``value`` as a C-contiguous, writeable float64 array: the one layout the kernels take."""
-    try:
-        x = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of real numbers") from None
-    return x if x.flags.c_contiguous and x.flags.writeable else np.array(x, order="C")
+    if type(value) is not np.ndarray or value.dtype != np.float64:
+        try:
+            value = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be an array of real numbers") from None
+    flags = value.flags
+    return value if flags.c_contiguous and flags.writeable else np.array(value, order="C")
 
 
 def _check_shapes(a, b, ja, jb, qd, points) -> bool:

@@ -1,46 +1,118 @@
 """Time dfgym.danger_field against baselines measured in the same run.
 
-    python scripts/bench_danger_field.py [--repeat 7]
+    python scripts/bench_danger_field.py [--repeat 7] [--no-compile]
 
-Single call: value and both gradients for 7 segments x 6 points x 6 joints (target: 40 us
-median). Batched: planar-arm configurations per second (2 segments x 6 points, target:
-100,000/s). Baselines in the same run: one IRB-140 `RobotModel.kinematics` call (the other
-per-step cost of a controller) and a naive loop of the same quadrature over links and points.
+Single call on the IRB-140's real geometry (5 segments x 6 human points x 6 joints, value
+and both gradients; inputs as the env has them: Pinocchio's read-only, non-contiguous
+kinematics and the human points of IRB140Cycle-v0 under the passivity controller while the
+human works beside the robot), through ``danger_field`` and through ``field_into``. Baseline:
+one raw ``p.stepSimulation`` of the IRB-140 world after reset (target: at most 1.0 x).
+Batched: planar-arm configurations per second (2 segments x 6 points; target 100,000/s on one
+core), with 1 and 2 numba threads. The NumPy implementation this kernel replaced (read from
+git, commit ``OLD_COMMIT``) is timed too when the script runs in a checkout. Compile time:
+import and first calls in a fresh process with an empty ``NUMBA_CACHE_DIR`` (cold) and again
+with that cache (warm).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import types
+from pathlib import Path
 
+import gymnasium as gym
+import numba
 import numpy as np
+import pybullet as p
 
-from dfgym.danger_field import DangerFieldParams, danger_field
+import dfgym  # noqa: F401  (registers the envs)
+from dfgym.danger_field import DangerFieldParams, danger_field, field_into
 from dfgym.models import load_robot
+from dfgym.policies.passivity import PassivityController
 from _timing import median_seconds
 
+OLD_COMMIT = "84a9ee6"
+"""The last commit with the pure-NumPy danger field."""
+
+_FIRST_CALLS = """
+import time
+start = time.perf_counter()
+import numpy as np
+from dfgym.danger_field import DangerFieldParams, danger_field
+rng = np.random.default_rng(0)
+args = rng.normal(size=(2, 3)), rng.normal(size=(2, 3)), rng.normal(size=(2, 3, 2)), rng.normal(size=(2, 3, 2)), rng.normal(size=2)
+danger_field(DangerFieldParams(0.1), *args, rng.normal(size=(3, 3)))
+danger_field(DangerFieldParams(0.1), *(np.stack([x, x]) for x in args), rng.normal(size=(3, 3)))
+print(time.perf_counter() - start)
+"""
+
+
+def old_implementation():
+    """The NumPy ``danger_field`` of OLD_COMMIT, or None outside a git checkout."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        source = subprocess.run(
+            ["git", "-C", str(root), "show", f"{OLD_COMMIT}:dfgym/danger_field.py"],
+            capture_output=True, text=True, check=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    module = sys.modules["danger_field_numpy"] = types.ModuleType("danger_field_numpy")
+    exec(compile(source, "danger_field_numpy.py", "exec"), module.__dict__)
+    return module
+
+
+def irb140_inputs(n_samples: int = 20):
+    """Baseline step time (s) and (params, kinematics, qd, points) while the human is near."""
+    env = gym.make("dfgym/IRB140Cycle-v0").unwrapped
+    obs, _ = env.reset(seed=0)
+    client = env.world.id
+    step = median_seconds(lambda: p.stepSimulation(physicsClientId=client), 2000, 7)
+    obs, _ = env.reset(seed=0)  # the baseline's steps moved the world
+    policy = PassivityController.from_env(env)
+    samples = []
+    for k in range(8500):  # the human walks in at about 7 s and works beside the table
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        if k >= 1750 and k % 300 == 0 and len(samples) < n_samples:
+            samples.append((env.robot_model.kinematics(obs["q"]), obs["qd"].copy(), obs["points"].copy()))
+        if terminated or truncated:
+            break
+    params = env.danger_field_params
+    env.close()
+    return step, params, samples
+
+
+def compile_seconds() -> tuple[float, float]:
+    """Import and first calls in a fresh process with an empty numba cache, then with that cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        run = lambda: float(subprocess.run([sys.executable, "-c", _FIRST_CALLS], env=env, capture_output=True, text=True, check=True).stdout)  # noqa: E731
+        return run(), run()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings (the median is shown)")
+    parser.add_argument("--no-compile", action="store_true", help="skip the compile-time subprocesses")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    params = DangerFieldParams(eps=0.1)
+    old = old_implementation()
 
-    a, b = rng.normal(size=(7, 3)), rng.normal(size=(7, 3))
-    ja, jb = rng.normal(size=(7, 3, 6)), rng.normal(size=(7, 3, 6))
-    qd, points = rng.normal(size=6), rng.normal(size=(6, 3))
-    single = median_seconds(lambda: danger_field(params, a, b, ja, jb, qd, points), 2000, args.repeat)
+    step, params, samples = irb140_inputs()
+    m, n = len(samples[0][2]), len(samples[0][1])
+    outputs = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
+    prepared = [[np.ascontiguousarray(x, dtype=np.float64) for x in (k.a, k.b, k.ja, k.jb, qd, pts)] for k, qd, pts in samples]
 
-    def per_pair() -> None:
-        for i in range(7):
-            for j in range(6):
-                danger_field(params, a[i : i + 1], b[i : i + 1], ja[i : i + 1], jb[i : i + 1], qd, points[j : j + 1])
+    def per_sample(call) -> float:
+        return median_seconds(lambda: [call(*s) for s in samples], 100, args.repeat) / len(samples)
 
-    looped = median_seconds(per_pair, 20, args.repeat)
-    robot = load_robot("irb140")
-    q = rng.uniform(robot.q_lower, robot.q_upper)
-    kinematics = median_seconds(lambda: robot.kinematics(q), 20000, args.repeat)
+    single = per_sample(lambda k, qd, pts: danger_field(params, k.a, k.b, k.ja, k.jb, qd, pts))
+    low_level = median_seconds(lambda: [field_into(params, *x, *outputs) for x in prepared], 100, args.repeat) / len(samples)
 
     planar = load_robot("planar2dof")
     n_configs = 20000
@@ -49,14 +121,31 @@ def main() -> None:
     ab = [np.stack([getattr(k, name) for k in kin]) for name in ("a", "b", "ja", "jb")]
     qds = rng.normal(size=(n_configs, 2))
     obstacles = rng.uniform(-2, 2, size=(6, 3)) * [1, 1, 0]
-    batched = median_seconds(lambda: danger_field(params, *ab, qds, obstacles), 1, args.repeat)
+    rates = {}
+    threads = numba.get_num_threads()
+    for count in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+        numba.set_num_threads(count)
+        rates[count] = n_configs / median_seconds(lambda: danger_field(params, *ab, qds, obstacles), 1, args.repeat)
+    numba.set_num_threads(threads)
 
     print(f"danger_field, medians of {args.repeat} timings")
-    print(f"single call, 7 segments x 6 points x 6 joints: {single * 1e6:8.1f} us   (target 40 us: {single / 40e-6:.2f} x)")
-    print(f"  vs the same work as 42 one-pair calls:        {looped / single:8.1f} x faster")
-    print(f"  vs one IRB-140 RobotModel.kinematics call:    {single / kinematics:8.1f} x its {kinematics * 1e6:.1f} us")
-    rate = n_configs / batched
-    print(f"batched, planar arm, 2 segments x 6 points:     {rate:8.0f} configurations/s (target 100,000/s: {rate / 1e5:.2f} x)")
+    print(f"IRB-140, 5 segments x 6 human points x 6 joints, {len(samples)} configurations with the human near (eps {params.eps:g}):")
+    print(f"  baseline, one p.stepSimulation of the IRB-140 world: {step * 1e6:8.1f} us")
+    print(f"  danger_field (Pinocchio's arrays):                   {single * 1e6:8.1f} us   {single / step:5.2f} x the step (target <= 1.0)")
+    print(f"  field_into (prepared arrays, preallocated outputs):  {low_level * 1e6:8.1f} us   {low_level / step:5.2f} x the step")
+    if old is not None:
+        old_params = old.DangerFieldParams(params.eps, params.lambda1, params.lambda2, params.lambda3)
+        numpy_single = per_sample(lambda k, qd, pts: old.danger_field(old_params, k.a, k.b, k.ja, k.jb, qd, pts))
+        print(f"  NumPy implementation of {OLD_COMMIT}:                  {numpy_single * 1e6:8.1f} us   {numpy_single / step:5.2f} x the step ({numpy_single / single:.1f} x danger_field)")
+    print("batched, planar arm, 2 segments x 6 points (target 100,000/s on one core):")
+    for count, rate in rates.items():
+        print(f"  {count} thread{'s' if count > 1 else ' '}:                                          {rate:8.0f} configurations/s   {rate / 1e5:5.2f} x the target")
+    if old is not None:
+        numpy_rate = n_configs / median_seconds(lambda: old.danger_field(old_params, *ab, qds, obstacles), 1, 3)
+        print(f"  NumPy implementation of {OLD_COMMIT}:                  {numpy_rate:8.0f} configurations/s")
+    if not args.no_compile:
+        cold, warm = compile_seconds()
+        print(f"import and first single + batched calls in a fresh process: {cold:.1f} s with an empty numba cache, {warm:.1f} s from the cache")
 
 
 if __name__ == "__main__":
