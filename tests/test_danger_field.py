@@ -6,9 +6,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad, quad_vec
 
-from dfgym.danger_field import DangerFieldParams, danger_field
+from dfgym import _field_kernel
+from dfgym.danger_field import DangerFieldParams, danger_field, field_into
 
 PAPER = dict(lambda1=2.0, lambda2=2.0, lambda3=1.0)
+EXPONENTS = [(2.0, 2.0, 1.0), (3.0, 2.0, 1.0), (2.0, 3.0, 2.0), (2.5, 2.5, 1.5)]
+"""The paper's (lambda1, lambda2, lambda3) and three others."""
 
 
 def elementary(params, r_j, r_s, v_s):
@@ -30,9 +33,17 @@ def quad_field(params, a, b, ja, jb, qd, points):
             def integrand(s, k):
                 return elementary(params, r_j, al + s * (bl - al), va + s * (vb - va))[k]
 
+            kinks = _kinks(r_j, al, bl, va, vb)
             for k, out in ((0, sdf), (1, ddf)):
-                out[j] += quad(integrand, 0.0, 1.0, args=(k,), epsabs=0.0, epsrel=1e-13, limit=400)[0]
+                out[j] += quad(integrand, 0.0, 1.0, args=(k,), epsabs=0.0, epsrel=1e-13, limit=400, points=kinks)[0]
     return sdf, ddf
+
+
+def _kinks(r_j, a, b, va, vb):
+    """The point's projection on the segment and the slowest point, where inside (0, 1)."""
+    u, w = b - a, vb - va
+    found = [x for x in ((r_j - a) @ u / (u @ u), -(va @ w) / max(w @ w, 1e-300)) if 0 < x < 1]
+    return sorted(found) or None
 
 
 def closed_form_sdf(eps, a, b, points):
@@ -48,20 +59,23 @@ def closed_form_sdf(eps, a, b, points):
 
 
 def quad_gradients(params, a, b, ja, jb, qd, r_j):
-    """dSDF/dq and dDDF/dqd at one point (eq 5, paper exponents) by adaptive vector quadrature."""
+    """dSDF/dq and dDDF/dqd at one point (eq 1 and eq 5) by adaptive vector quadrature."""
+    l1, l2, l3, eps = params.lambda1, params.lambda2, params.lambda3, params.eps
     total = np.zeros((2, ja.shape[2]))
     for al, bl, jal, jbl in zip(a, b, ja, jb):
         va, vb = jal @ qd, jbl @ qd
 
         def integrand(s):
             d, v = r_j - al - s * (bl - al), va + s * (vb - va)
-            dist, speed, q = np.linalg.norm(d), np.linalg.norm(v), params.eps + d @ d
-            alpha = (2 * dist + (d @ v / speed if speed > 0 else 0.0)) / q
+            dist, speed = np.linalg.norm(d), np.linalg.norm(v)
+            inv3 = 1 / (eps + dist ** (l3 + 1))
+            f = l1 * dist ** (l1 - 2) / (eps + dist**l1) ** 2  # dSDF_e/dr_s = f d
+            alpha = speed ** (l2 - 2) * (l2 * dist + (l2 - 1) * (d @ v / speed if speed > 0 else 0.0)) * inv3
             jac = (1 - s) * jal + s * jbl
-            return np.stack([2 * d / q**2 @ jac, (alpha * v + speed / q * d) @ jac])
+            return np.stack([f * d @ jac, (alpha * v + speed ** (l2 - 1) * inv3 * d) @ jac])
 
-        kinks = [x for x in ((r_j - al) @ (bl - al) / ((bl - al) @ (bl - al)),) if 0 < x < 1]
-        total += quad_vec(integrand, 0.0, 1.0, epsabs=0.0, epsrel=1e-12, points=kinks or None)[0]
+        kinks = _kinks(r_j, al, bl, va, vb)
+        total += quad_vec(integrand, 0.0, 1.0, epsabs=0.0, epsrel=1e-12, points=kinks, limit=2000)[0]
     return total
 
 
@@ -93,25 +107,55 @@ def far_cases(seed, count, min_distance=0.02):
             yield rng, case
 
 
-@pytest.mark.parametrize("eps", [1e-3, 1e-2, 0.1, 1.0])
-def test_matches_adaptive_quadrature(eps):
-    params = DangerFieldParams(eps=eps, **PAPER)
-    worst = 0.0
-    for _, case in far_cases(seed=int(eps * 1e4), count=6):
-        res = danger_field(params, *case)
-        sdf, ddf = quad_field(params, *case)
-        worst = max(worst, np.max(np.abs(res.sdf - sdf) / sdf), np.max(np.abs(res.ddf - ddf) / np.maximum(ddf, 1e-300)))
-    assert worst <= 1e-6
+def random_chain(rng):
+    """1-4 segments of 1 cm to 2.5 m (log-uniform) in random directions, 4 joints, and points
+    at least 2 cm from every segment (None if all fell closer)."""
+    n_links = rng.integers(1, 5)
+    steps = rng.normal(size=(n_links, 3))
+    steps *= np.exp(rng.uniform(np.log(0.01), np.log(2.5), n_links))[:, None] / np.linalg.norm(steps, axis=1)[:, None]
+    joints = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    points = joints.mean(axis=0) + rng.normal(size=(4, 3)) * rng.uniform(0.02, 1.5)
+    a, b = joints[:-1], joints[1:]
+    points = points[segment_distance(a, b, points) >= 0.02]
+    jacobians = rng.normal(size=(2, n_links, 3, 4))
+    return (a, b, *jacobians, rng.normal(size=4), points) if len(points) else None
 
 
-@pytest.mark.parametrize("lambdas", [(3.0, 2.0, 1.0), (2.0, 3.0, 2.0), (2.5, 2.5, 1.5)])
-def test_matches_adaptive_quadrature_other_exponents(lambdas):
-    params = DangerFieldParams(0.05, *lambdas)
-    for _, case in far_cases(seed=7, count=4):
-        res = danger_field(params, *case)
-        sdf, ddf = quad_field(params, *case)
-        np.testing.assert_allclose(res.sdf, sdf, rtol=1e-6)
-        np.testing.assert_allclose(res.ddf, ddf, rtol=1e-6)
+def random_planar(rng, robot):
+    """A planar-arm configuration (links through the base: v_s = 0 at a) and points in its
+    plane at least 2 cm from the links (None if all fell closer)."""
+    kin = robot.kinematics(rng.uniform(-3, 3, 2))
+    points = np.c_[rng.uniform(-2.2, 2.2, (4, 2)) * rng.uniform(0.05, 1.0), np.zeros(4)]
+    points = points[segment_distance(kin.a, kin.b, points) >= 0.02]
+    return (kin.a, kin.b, kin.ja, kin.jb, rng.normal(size=2), points) if len(points) else None
+
+
+def worst_errors(params, case):
+    """Largest errors against scipy: SDF and DDF relative; the gradients relative to the
+    largest entry of their row (point)."""
+    res = danger_field(params, *case)
+    sdf, ddf = quad_field(params, *case)
+    grads = np.array([quad_gradients(params, *case[:5], r_j) for r_j in case[5]])
+    rows = [np.abs(res.grad_sdf - grads[:, 0]) / np.abs(grads[:, 0]).max(axis=1, keepdims=True),
+            np.abs(res.ddf_dqd - grads[:, 1]) / np.abs(grads[:, 1]).max(axis=1, keepdims=True)]
+    return max(np.max(np.abs(res.sdf - sdf) / sdf), np.max(np.abs(res.ddf - ddf) / ddf), *(r.max() for r in rows))
+
+
+@pytest.mark.parametrize("geometry", ["chain", "planar"])
+@pytest.mark.parametrize("lambdas", EXPONENTS, ids=str)
+def test_matches_adaptive_quadrature(lambdas, geometry):
+    """SDF, DDF, dSDF/dq and dDDF/dqd to 1e-6 of scipy's adaptive quadrature, eps in [1e-3, 1]."""
+    from dfgym.models import load_robot
+
+    rng = np.random.default_rng([int(10 * x) for x in lambdas] + [geometry == "planar"])
+    robot = load_robot("planar2dof")
+    checked = 0
+    while checked < 12:
+        case = random_chain(rng) if geometry == "chain" else random_planar(rng, robot)
+        if case is not None:
+            checked += 1
+            params = DangerFieldParams(np.exp(rng.uniform(np.log(1e-3), 0.0)), *lambdas)
+            assert worst_errors(params, case) <= 1e-6
 
 
 def test_static_field_matches_closed_form():
@@ -167,6 +211,16 @@ def test_theorem_3_1(lambda2):
         a, b, ja, jb, qd, points = random_case(rng, scale=rng.uniform(0.05, 2.0))
         res = danger_field(params, a, b, ja, jb, qd, points)
         np.testing.assert_allclose(res.ddf_dqd @ qd, lambda2 * res.ddf, rtol=1e-10, atol=1e-12 * res.ddf.max())
+
+
+@pytest.mark.parametrize("lambdas", EXPONENTS + [(2.0, 2.7, 1.0), (2.0, 4.0, 1.0)])
+def test_theorem_3_1_against_quadrature(lambdas):
+    """eq 7 with an independent side: DDF by scipy's quadrature of eq 2 = dDDF/dqd . qd / lambda2."""
+    params = DangerFieldParams(0.02, *lambdas)
+    for _, case in far_cases(seed=int(sum(lambdas) * 10), count=4):
+        res = danger_field(params, *case)
+        _, ddf = quad_field(params, *case)
+        np.testing.assert_allclose(res.ddf_dqd @ case[4] / lambdas[1], ddf, rtol=1e-6)
 
 
 def test_zero_velocity_gives_zero_kinetic_field():
@@ -332,16 +386,59 @@ def test_static_closed_form_short_far_and_zero_length_segments():
     np.testing.assert_allclose(point.grad_sdf, expected, rtol=1e-9)
 
 
+@pytest.mark.parametrize("lambdas", EXPONENTS, ids=str)
 @pytest.mark.parametrize("eps", [1e-3, 0.1])
-def test_kinetic_field_at_sharp_speed_minima(eps):
-    """|v_s| = sqrt((s - 1/2)^2 + width^2) has a rounded corner at s = 1/2: from wide to nearly sharp."""
-    params = DangerFieldParams(eps=eps, **PAPER)
+def test_kinetic_field_at_sharp_speed_minima(eps, lambdas):
+    """|v_s| = sqrt((s - 1/2)^2 + width^2) has a rounded corner at s = 1/2: from wide to sharp."""
+    params = DangerFieldParams(eps, *lambdas)
     a, b = np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])
     ja, jb = np.eye(3, 6)[None], np.eye(3, 6, 3)[None]  # qd = (v_a, v_b)
     points = np.array([[0.5, 0.3, 0.1], [1.2, -0.2, 0.0], [0.3, 0.05, 0.0], [-0.4, 0.02, 0.3]])
-    for width in (0.3, 0.05, 0.01, 0.004, 0.0015, 1e-4):
+    for width in (0.3, 0.05, 0.01, 0.004, 0.0015, 9e-4, 2e-4, 1e-5, 1e-7, 0.0):
         qd = np.array([-0.5, width, 0.0, 0.5, width, 0.0])
         res = danger_field(params, a, b, ja, jb, qd, points)
         np.testing.assert_allclose(res.ddf, quad_field(params, a, b, ja, jb, qd, points)[1], rtol=1e-6)
         exact = np.array([quad_gradients(params, a, b, ja, jb, qd, r_j)[1] for r_j in points])
         np.testing.assert_allclose(res.ddf_dqd, exact, rtol=0, atol=1e-6 * np.abs(exact).max())
+
+
+def test_field_into_matches_danger_field():
+    """The low-level entry point fills preallocated outputs with danger_field's results."""
+    a, b, ja, jb, qd, points = random_case(np.random.default_rng(41))
+    params = DangerFieldParams(eps=0.05, lambda2=2.5)
+    outputs = np.full(4, np.nan), np.full(4, np.nan), np.full((4, 4), np.nan), np.full((4, 4), np.nan)
+    total = field_into(params, a, b, ja, jb, qd, points, *outputs)
+    res = danger_field(params, a, b, ja, jb, qd, points)
+    for out, name in zip(outputs, ("sdf", "ddf", "grad_sdf", "ddf_dqd")):
+        np.testing.assert_array_equal(out, getattr(res, name))
+    assert total == pytest.approx(sum(x.sum() for x in outputs), rel=1e-12)
+
+
+def test_kernels_compile_one_signature_each():
+    """Read-only, non-contiguous, float32, int and list inputs, single and batched, all reach
+    the kernels as C-contiguous float64 arrays: no new signature (~5 s of compilation each)."""
+    a, b, ja, jb, qd, points = random_case(np.random.default_rng(43))
+    params = DangerFieldParams(eps=0.1)
+    frozen = [x.copy() for x in (a, b, ja, jb, qd, points)]
+    for x in frozen:
+        x.flags.writeable = False
+    strided = [np.asfortranarray(x) for x in (a, b, ja, jb)] + [np.repeat(qd, 2)[::2], points.T.copy().T]
+    assert not strided[2].flags.c_contiguous and not strided[4].flags.c_contiguous
+    variants = [
+        frozen,
+        strided,
+        [x.astype(np.float32) for x in (a, b, ja, jb, qd, points)],
+        [np.round(x).astype(int) for x in (a, b, ja, jb, qd, points)],
+        [x.tolist() for x in (a, b, ja, jb, qd, points)],
+    ]
+    expected = danger_field(params, a, b, ja, jb, qd, points)
+    for args in variants:
+        res = danger_field(params, *args)
+        assert res.sdf.shape == expected.sdf.shape
+        batched = [np.stack([x, x]) for x in map(np.asarray, args)]
+        for points_arg in (batched[5], args[5]):
+            danger_field(params, *batched[:5], points_arg)
+    np.testing.assert_array_equal(danger_field(params, *frozen).ddf_dqd, expected.ddf_dqd)
+    np.testing.assert_array_equal(danger_field(params, *strided).ddf_dqd, expected.ddf_dqd)
+    assert len(_field_kernel.field_one.signatures) == 1
+    assert len(_field_kernel.field_batch.signatures) == 1
