@@ -28,9 +28,10 @@ _TINY = 1e-300  # floor of squared lengths and speeds before division
 _MIN_WIDTH = 1e-6  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
 _KINK_WIDTH = 0.5  # and wider ones than this are smooth
 _SERIES = (2.0 / 3.0, -4.0 / 5.0, 6.0 / 7.0)  # (arctan x - x / (1 + x^2)) / x^3 in powers of x^2
+_RADII = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0)  # ln rho tried against growth (_growth_need)
 _GRADED_MIN = 16.0  # least order of graded pieces, whose integrands keep an algebraic end point
 _CUBE_ROOTS = (1.0 + 0.0j, complex(-0.5, 0.75**0.5), complex(-0.5, -(0.75**0.5)))
-_MAX_ZEROS = 8  # of eps + |d|^lambda in the principal sheet: lambda1, lambda3 + 1 up to 14
+_MAX_ZEROS = 16  # of eps + |d|^lambda in the principal sheet: all of them for lambdas up to 30
 
 
 @njit(error_model="numpy")
@@ -150,9 +151,25 @@ def _add(total, part):
 
 
 @njit(error_model="numpy")
-def _piece_order(taus, count, t_lo, t_hi, grade, mirror) -> int:
+def _growth_need(semi: float, c: float) -> float:
+    """Least order for a function analytic inside the Bernstein ellipse of semi-axis ``semi``
+    that grows like e^(c x): on E_rho (ln rho = r) it is e^(c (cosh r - 1)) times its size on
+    [-1, 1], so n = min over r of (DIGITS + c (cosh r - 1) / 2) / r, r up to acosh(semi)."""
+    r_max = math.acosh(semi) if semi < 1e300 else np.inf
+    need = (DIGITS + 0.5 * c * (semi - 1.0)) / r_max if r_max < np.inf else np.inf
+    for r in _RADII:
+        if r < r_max:
+            need = min(need, (DIGITS + 0.5 * c * (math.cosh(r) - 1.0)) / r)
+    return need
+
+
+@njit(error_model="numpy")
+def _piece_order(taus, count, t_lo, t_hi, grade, growth) -> int:
     """Index into ORDERS for a piece [t_lo, t_hi] (graded as in ``_nodes``) whose integrand is
-    singular at ``taus`` and, for a sinh map (``mirror``), at i pi - taus."""
+    singular at ``taus`` and, for a sinh map (``growth`` > 0), at i pi - taus and grows up to
+    like e^(growth |t|)."""
+    mirror = growth > 0.0
+    c = 0.5 * growth * (t_hi - t_lo)
     semi = np.inf
     if grade == 0:
         half, mid = 0.5 * (t_hi - t_lo), 0.5 * (t_hi + t_lo)
@@ -161,7 +178,7 @@ def _piece_order(taus, count, t_lo, t_hi, grade, mirror) -> int:
             if mirror:  # |Im(i pi - tau)| / half bounds that ellipse from below
                 y = (math.pi - taus[i].imag) / half
                 semi = min(semi, math.sqrt(y * y + 1.0))
-        return _order(semi, 0.0)
+        return _order(semi, _growth_need(semi, c) if mirror else 0.0)
     t_c, span = (t_lo, t_hi - t_lo) if grade > 0 else (t_hi, t_lo - t_hi)
     for i in range(count):
         for k in range(2 if mirror else 1):
@@ -169,7 +186,7 @@ def _piece_order(taus, count, t_lo, t_hi, grade, mirror) -> int:
             root = cmath.exp(cmath.log((tau - t_c) / span) / 3.0)  # the node variable is a cube root
             for unit in _CUBE_ROOTS:
                 semi = min(semi, _semi_axis(2.0 * root * unit - 1.0))
-    return _order(semi, _GRADED_MIN)
+    return _order(semi, max(_growth_need(np.inf, c) if mirror else 0.0, _GRADED_MIN))
 
 
 @njit(error_model="numpy")
@@ -199,11 +216,12 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
     plain = 0
     for p in range(n_plain):
         grades[p] = 1 if cuts[p] == s_corner else (-1 if cuts[p + 1] == s_corner else 0)
-        orders[p] = _piece_order(sing, count, cuts[p], cuts[p + 1], grades[p], False)
+        orders[p] = _piece_order(sing, count, cuts[p], cuts[p + 1], grades[p], 0.0)
         plain += ORDERS[orders[p]]
     # With s = sv + width_v sinh t, |v_s| ds = |w| width_v^2 cosh^2 t dt: its branch points
     # are gone for integer lambda2 (the last singularity), at t = +-i pi/2 otherwise.
     cancels = lam2 == math.floor(lam2) and not corner
+    growth = lam2 + 1.0  # |v_s|^lambda2 ds grows like cosh^(lambda2 + 1) t
     n_mapped, mapped = 0, _MAPPED_COST + plain  # pieces of that map: cuts[3:], orders[2:]
     if plain > CHEAP_NODES and not corner:
         _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
@@ -212,7 +230,7 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
         cuts[4] = 0.0 if n_mapped == 2 else cuts[5]
         mapped = _MAPPED_COST
         for p in range(n_mapped):
-            orders[2 + p] = _piece_order(taus, count - 1 if cancels else count, cuts[3 + p], cuts[4 + p], 0, True)
+            orders[2 + p] = _piece_order(taus, count - 1 if cancels else count, cuts[3 + p], cuts[4 + p], 0, growth)
             mapped += ORDERS[orders[2 + p]]
     if plain <= min(FAR_NODES, mapped):
         for p in range(n_plain):
@@ -244,7 +262,7 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
             t_lo, t_hi = math.asinh((s_lo - centre) / width), math.asinh((s_hi - centre) / width)
             if t_hi > t_lo:
                 grade = 1 if s_lo == s_corner else (-1 if s_hi == s_corner else 0)
-                order = _piece_order(taus, n_sing, t_lo, t_hi, grade, True)
+                order = _piece_order(taus, n_sing, t_lo, t_hi, grade, growth)
                 total = _add(total, _nodes(pair, centre, width, t_lo, t_hi, order, True, grade))
     return total
 
