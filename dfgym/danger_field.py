@@ -1,4 +1,4 @@
-"""The danger field of a robot's wire model (paper eq 1-7), in pure NumPy.
+"""The danger field of a robot's wire model (paper eq 1-7), compiled with numba.
 
 The elementary fields of a robot point ``r_s`` moving at ``v_s``, seen from a point ``r_j``
 (``d = r_j - r_s``), are
@@ -9,10 +9,11 @@ The elementary fields of a robot point ``r_s`` moving at ``v_s``, seen from a po
 and the cumulative field of a link is their integral over its wire-model segment
 ``r_s(s) = a + s (b - a)``, ``s in [0, 1]`` (eq 3), summed over links. :func:`danger_field`
 returns, at every point, SDF, DDF, the gradient dSDF/dq and the velocity gradient dDDF/dqd
-(eq 5), with dDDF/dqd = 0 where v_s = 0 (note 3).
+(eq 5), with dDDF/dqd = 0 where v_s = 0 (note 3). :func:`field_into` is the same computation
+for one configuration into preallocated outputs, without checks, for control loops.
 
-Method
-------
+Method (``dfgym._field_kernel``, one link-point pair at a time)
+---------------------------------------------------------------
 Static field for lambda1 = 2, in closed form: with ``d0 = r_j - a``, ``d1 = r_j - b``,
 ``q0 = eps + |d0|^2``, ``q1 = eps + |d1|^2``, ``e = eps + d0 . d1`` and
 ``k^2 = q0 q1 - e^2 = |d0 x d1|^2 + eps |b - a|^2``,
@@ -23,25 +24,45 @@ Static field for lambda1 = 2, in closed form: with ``d0 = r_j - a``, ``d1 = r_j 
 ``c = (SDF - e / (q0 q1)) / k^2``, taken from its series in ``k^2 / e^2`` where that cancels
 (short segments seen from afar, zero-length segments).
 
-Kinetic field (and the static one for lambda1 != 2): Gauss-Legendre after sinh changes of
-variable ``s = c + w sinh(t)`` that cancel the integrands' near-singular spots. One map is
-about the projection ``s0`` of the point on the segment's line (the peak of 1 / (eps + |d|^2)
-and the kink of |d|; ``w = sqrt(h^2 + eps^(2 / lambda)) / l``, ``h`` the point's distance from
-the line, ``l`` the segment length, ``lambda = max(lambda1, lambda3 + 1)``: for lambda = 2 it
-turns 1 / (eps + |d|^2) ds into dt / (l rho cosh t), analytic in a strip of half-width pi/2),
-one about the slowest point ``sv`` (the kink of |v_s|, of width min |v_s| / |v_b - v_a|) where
-that kink is 0.001 to 0.5 segments wide; a narrower one just gets a cut at sv. No map is
-wider than its distance to the other kink, the two share [0, 1] at the midpoint of the kinks,
-and each map's range is cut at its kink, or in its middle: four pieces of ``NODES`` nodes.
-All integrands use the same nodes and DDF is ``ddf_dqd @ qd / lambda2`` from the same moments,
-so Theorem 3.1 (eq 7) holds to rounding error whatever the quadrature error.
+Everything else is Gauss-Legendre quadrature with error-controlled orders. The integrands
+are analytic in s except at known complex points: the branch points of |d| at
+``s0 +- i h / l`` (``s0`` the point's projection on the segment's line, ``h`` its distance
+from it, ``l`` the segment length), the zeros of ``eps + |d|^lambda`` (lambda = lambda3 + 1,
+and lambda1 unless closed form) and the branch points of |v_s| at ``sv +- i width_v`` (``sv``
+the slowest point of the line, ``width_v = min |v_s| / |v_b - v_a|``). A piece gets the
+smallest tabulated order n with ``n ln(rho) >= DIGITS`` (12), ``rho`` the Bernstein ellipse of
+the nearest singularity in the piece's variable (GL error ~ rho^(-2n)); a sinh-mapped piece,
+whose integrand grows like e^(c t) (|v_s|^lambda2 ds ~ cosh^(lambda2 + 1) t), needs the n that
+makes rho^(-2n) e^(c (cosh ln rho - 1)) small on some ellipse inside that one. Per pair,
+whichever needs fewer nodes, up to 40, of:
 
-Measured error (``tests/test_danger_field.py`` and 800 random 3-D chains and planar-arm
-configurations, against scipy's adaptive quadrature and 60-node runs): for points at least 2 cm
-from every segment, eps in [1e-3, 1] and segments of 1 cm to 2.5 m, with the paper's exponents
-the largest errors seen were 2e-14 (SDF, relative), 1e-13 (dSDF/dq, relative to its largest
-entry), 4e-7 (DDF) and 7e-7 (dDDF/dqd, likewise); with the exponents (3, 2, 1), (2, 3, 2) and
-(2.5, 2.5, 1.5) at most 4e-6 (SDF, DDF) and 3e-5 (the gradients).
+- plain pieces in s: [0, 1], cut at sv if |v_s| vanishes there (a kink narrower than 1e-6);
+- one map ``s = sv + width_v sinh t``, cut at sv: it makes |v_s| ds = |w| width_v^2 cosh^2 t dt
+  entire, so for integer lambda2 the kink of |v_s| disappears;
+
+else two sinh maps about s0 (width ``sqrt(h^2 + eps^(2/lambda)) / l``) and sv, each cut at its
+kink, four pieces. Where |v_s| vanishes on the segment (links through a fixed joint) and
+lambda2 is not an integer, the pieces ending there are graded (t the cube of the node
+variable, at least 16 nodes) against the algebraic end point |s - sv|^(lambda2 - 2). sinh and
+cosh take one exp per node. DDF is integrated from eq 2 itself; dDDF/dqd from the factors
+alpha, beta of eq 5, so Theorem 3.1 (eq 7, dDDF/dqd . qd = lambda2 DDF) relates two separately
+coded integrands at the same nodes (it holds to rounding error; the tests also check it
+against scipy's quadrature of eq 2).
+
+Measured error against scipy's adaptive quadrature (``tests/test_danger_field.py``, and
+800 random 3-D chains and planar-arm configurations at 4 eps each), for points at least 2 cm
+from every segment, eps in [1e-3, 1] and segments of 1 cm to 2.5 m; relative, the gradients
+relative to the largest entry of their point's row:
+
+    (lambda1, lambda2, lambda3)   SDF      DDF      dSDF/dq  dDDF/dqd
+    (2, 2, 1), the paper's        4e-14    6e-9     2e-13    5e-9
+    (3, 2, 1)                     2e-9     6e-9     8e-8     5e-9
+    (2, 3, 2)                     3e-14    1e-8     5e-13    1e-8
+    (2.5, 2.5, 1.5)               6e-10    8e-9     4e-8     6e-9
+
+and at most 8e-10 in DDF and dDDF/dqd where |v_s| has a minimum of width 0 to 0.3 segments on
+the segment (the fixed 4 x 10-node NumPy scheme this replaced erred by 1e-5 in dDDF/dqd at
+widths just under 1e-3, which it treated as corners).
 """
 
 from __future__ import annotations
@@ -115,15 +136,12 @@ def danger_field(
         raise ValueError(f"params must be a DangerFieldParams, got {type(params).__name__}")
     arrays = [_as_float_array(name, value) for name, value in zip(_ARGS, (a, b, ja, jb, qd, points))]
     batched = _check_shapes(*arrays)
-    lead = arrays[0].shape[:-2]
-    m, n = arrays[5].shape[-2], arrays[4].shape[-1]
+    lead, m, n = arrays[0].shape[:-2], arrays[5].shape[-2], arrays[4].shape[-1]
     out = np.empty((*lead, m)), np.empty((*lead, m)), np.empty((*lead, m, n)), np.empty((*lead, m, n))
-    if not batched:
-        total = field_into(params, *arrays, *out)
-    else:
-        if arrays[5].ndim == 2:
-            arrays[5] = arrays[5][None]
-        total = _kernel.field_batch(params.eps, params.lambda1, params.lambda2, params.lambda3, *arrays, *out)
+    kernel = _kernel.field_batch if batched else _kernel.field_one
+    if batched and arrays[5].ndim == 2:
+        arrays[5] = arrays[5][None]
+    total = kernel(params.eps, params.lambda1, params.lambda2, params.lambda3, *arrays, *out)
     # Non-finite input always reaches the output, so one check of its sum covers all of it.
     if not math.isfinite(total):
         for name, x in zip(_ARGS, arrays):
