@@ -21,7 +21,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 import types
 from pathlib import Path
 
@@ -31,7 +30,7 @@ import numpy as np
 import pybullet as p
 
 import dfgym  # noqa: F401  (registers the envs)
-from dfgym.danger_field import DangerFieldParams, danger_field, field_into
+from dfgym.danger_field import danger_field, field_into
 from dfgym.models import load_robot
 from dfgym.policies.passivity import PassivityController
 from _timing import median_seconds
@@ -91,7 +90,11 @@ def compile_seconds() -> tuple[float, float]:
     """Import and first calls in a fresh process with an empty numba cache, then with that cache."""
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        run = lambda: float(subprocess.run([sys.executable, "-c", _FIRST_CALLS], env=env, capture_output=True, text=True, check=True).stdout)  # noqa: E731
+
+        def run() -> float:
+            done = subprocess.run([sys.executable, "-c", _FIRST_CALLS], env=env, capture_output=True, text=True, check=True)
+            return float(done.stdout)
+
         return run(), run()
 
 
