@@ -31,7 +31,7 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from dfgym._jit import njit
-from dfgym.danger_field import DangerFieldParams, danger_field
+from dfgym.danger_field import DangerFieldParams, field_of
 from dfgym.distances import capsules_distance
 from dfgym.envs.arm import SimArm
 from dfgym.models import RobotModel, load_robot
@@ -232,7 +232,7 @@ class DangerFieldEnv(gym.Env):
 
     def _observation(self, q, qd, kin, error: float, success: bool, clipped: int):
         points, points_vel = self._points
-        field = danger_field(self.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, points)
+        field = field_of(self.danger_field_params, kin, qd, points)
         obs = {
             "q": q, "qd": qd, "goal": self._goal_observation(),
             "points": points.copy(), "points_vel": points_vel.copy(), "sdf": field.sdf, "ddf": field.ddf,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dfgym._checks import integer, positive
-from dfgym.danger_field import DangerFieldParams, danger_field
+from dfgym.danger_field import DangerFieldParams, field_of
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import attractive
 from dfgym.policies.base import Policy, paper_default
@@ -25,7 +25,7 @@ def repulsion(params: DangerFieldParams, kin: KinematicsResult, points: np.ndarr
     """U_rep of eq 17 and its gradient (n,) at the configuration of ``kin``."""
     if not len(points):
         return 0.0, np.zeros(kin.ja.shape[-1])
-    field = danger_field(params, kin.a, kin.b, kin.ja, kin.jb, np.zeros(kin.ja.shape[-1]), points)
+    field = field_of(params, kin, np.zeros(kin.ja.shape[-1]), points)
     excess = np.maximum(field.sdf - sdf_threshold, 0.0)
     return float(excess @ excess), 2.0 * excess @ field.grad_sdf
 

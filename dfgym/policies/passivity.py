@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dfgym._checks import non_negative
-from dfgym.danger_field import danger_field
+from dfgym.danger_field import field_of
 from dfgym.policies.base import FieldGain, Policy
 
 
@@ -37,7 +37,7 @@ class PassivityController(Policy):
         kin = self.robot.kinematics(q)
         out = self._base_command(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
         if len(points):
-            field = danger_field(self.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, points)
+            field = field_of(self.danger_field_params, kin, qd, points)
             ones = np.ones(len(points))  # sums over the points as products (faster on small arrays)
             grad_sdf = ones @ field.grad_sdf
             alpha = self.alpha.factor * (ones @ field.sdf) if isinstance(self.alpha, FieldGain) else self.alpha
