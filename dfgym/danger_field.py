@@ -164,15 +164,16 @@ def field_into(params: DangerFieldParams, a, b, ja, jb, qd, points, sdf, ddf, gr
 
 def field_of(params: DangerFieldParams, kin, qd, points) -> DangerFieldResult:
     """:func:`danger_field` at a :meth:`dfgym.models.RobotModel.kinematics` result, for control
-    loops: the wire model's arrays are trusted (only copied into the kernels' layout); ``qd``
-    (n,) and ``points`` (m, 3) are taken as float arrays. A wrong shape or a NaN/inf raises
-    the ValueError of :func:`danger_field`, naming the argument.
+    loops: the wire model's shapes are trusted (its arrays already have the kernels' layout);
+    ``qd`` (n,) and ``points`` (m, 3) are taken as float arrays. A wrong shape or a NaN/inf
+    raises the ValueError of :func:`danger_field`, naming the argument.
     """
     qd, points = _as_float_array("qd", qd), _as_float_array("points", points)
-    m, n = points.shape[0], kin.ja.shape[-1]
+    a, b, ja, jb = (_as_float_array(name, getattr(kin, name)) for name in _ARGS[:4])
+    m, n = points.shape[0], ja.shape[-1]
     out = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
     if qd.shape != (n,) or points.ndim != 2 or points.shape[1] != 3 or not math.isfinite(
-            field_into(params, np.array(kin.a), np.array(kin.b), np.array(kin.ja), np.array(kin.jb), qd, points, *out)):
+            field_into(params, a, b, ja, jb, qd, points, *out)):
         return danger_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points)  # raises the right error
     return DangerFieldResult(*out)
 

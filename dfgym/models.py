@@ -41,7 +41,8 @@ class KinematicsResult:
     ee_position: (3,), ee_rotation: (3, 3) of the end-effector frame in the world.
     ee_jacobian: (6, n) geometric Jacobian of the end-effector frame, linear rows first,
         then angular, LOCAL_WORLD_ALIGNED (origin of the frame, world axes).
-    a, b, ja, jb and ee_position are read-only views of two arrays owned by this result.
+    a, b, ja, jb and ee_position are views of two arrays owned by this result (b[i] is a[i + 1]),
+    C-contiguous and writeable: the layout the compiled danger field takes without a copy.
     """
 
     a: np.ndarray
@@ -183,8 +184,6 @@ class RobotModel:
         jp = np.empty((len(points), 3, self.nq))
         ee_jacobian = np.empty((6, self.nq))
         _point_jacobians(np.ascontiguousarray(self._joint_jacobians), points, self._point_columns, jp, ee_jacobian)
-        points.flags.writeable = False
-        jp.flags.writeable = False
         return KinematicsResult(
             a=points[:-1],
             b=points[1:],

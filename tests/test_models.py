@@ -160,8 +160,6 @@ def test_results_are_not_overwritten_by_later_calls(robot):
     for f, v in saved.items():
         np.testing.assert_array_equal(getattr(k, f), v)
     np.testing.assert_array_equal(b, b_saved)
-    with pytest.raises(ValueError):
-        k.a[0, 0] = 1.0  # read-only view of the shared points array
 
 
 def test_two_models_share_no_state(robot):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dfgym._checks import non_negative
+from dfgym._jit import njit
 from dfgym.danger_field import field_of
 from dfgym.policies.base import FieldGain, Policy
 
@@ -38,10 +39,35 @@ class PassivityController(Policy):
         out = self._base_command(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
         if len(points):
             field = field_of(self.danger_field_params, kin, qd, points)
-            ones = np.ones(len(points))  # sums over the points as products (faster on small arrays)
-            grad_sdf = ones @ field.grad_sdf
-            alpha = self.alpha.factor * (ones @ field.sdf) if isinstance(self.alpha, FieldGain) else self.alpha
-            beta = self.beta.factor * (ones @ field.ddf) if isinstance(self.beta, FieldGain) else self.beta
-            out -= alpha * ((qd @ qd) * grad_sdf - (qd @ grad_sdf) * qd)  # alpha P(qd) grad SDF^T
-            out -= beta * (ones @ field.ddf_dqd)
+            _subtract_safety_terms(field.sdf, field.ddf, field.grad_sdf, field.ddf_dqd, np.array(qd, dtype=np.float64),
+                                   *_factor(self.alpha), *_factor(self.beta), out)
         return out
+
+
+def _factor(gain) -> tuple[float, bool]:
+    """(value, whether it multiplies the field) of a float or FieldGain."""
+    return (gain.factor, True) if isinstance(gain, FieldGain) else (gain, False)
+
+
+@njit
+def _subtract_safety_terms(sdf, ddf, grad_sdf, ddf_dqd, qd, alpha, alpha_per_sdf, beta, beta_per_ddf, out) -> None:
+    """out -= alpha P(qd) grad SDF^T + beta dDF/dqd^T (eq 9, eq 20), with P(qd) = |qd|^2 I - qd qd^T,
+    the gradients summed over the points; alpha (beta) is multiplied by the total SDF (DDF)
+    where ``alpha_per_sdf`` (``beta_per_ddf``): section 6's alpha = 0.5 SDF, beta = 0.5 DDF."""
+    m, n = grad_sdf.shape
+    if alpha_per_sdf:
+        alpha *= sdf.sum()
+    if beta_per_ddf:
+        beta *= ddf.sum()
+    qd2, qd_grad = 0.0, 0.0
+    grad = np.zeros(n)
+    for i in range(n):
+        for j in range(m):
+            grad[i] += grad_sdf[j, i]
+        qd2 += qd[i] * qd[i]
+        qd_grad += qd[i] * grad[i]
+    for i in range(n):
+        damping = 0.0
+        for j in range(m):
+            damping += ddf_dqd[j, i]
+        out[i] -= alpha * (qd2 * grad[i] - qd_grad * qd[i]) + beta * damping
