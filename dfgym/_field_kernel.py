@@ -27,6 +27,7 @@ _MAPPED_COST = 8  # the map's extra work (complex asinh of the singularities) in
 _TINY = 1e-300  # floor of squared lengths and speeds before division
 _MIN_WIDTH = 1e-6  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
 _KINK_WIDTH = 0.5  # and wider ones than this are smooth
+_NEAR_KINK = 100.0  # segments: the map about sv is tried for kinks no farther than this
 _SERIES = (2.0 / 3.0, -4.0 / 5.0, 6.0 / 7.0)  # (arctan x - x / (1 + x^2)) / x^3 in powers of x^2
 _RADII = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0)  # ln rho tried against growth (_growth_need)
 _GRADED_MIN = 16.0  # least order of graded pieces, whose integrands keep an algebraic end point
@@ -223,7 +224,9 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
     cancels = lam2 == math.floor(lam2) and not corner
     growth = lam2 + 1.0  # |v_s|^lambda2 ds grows like cosh^(lambda2 + 1) t
     n_mapped, mapped = 0, _MAPPED_COST + plain  # pieces of that map: cuts[3:], orders[2:]
-    if plain > CHEAP_NODES and not corner:
+    # The map about sv only for kinks within _NEAR_KINK segments: a wider or farther one (a link
+    # in near translation, |w| ~ 0) needs no map, and s = sv + width_v sinh t would lose s to rounding.
+    if plain > CHEAP_NODES and not corner and math.hypot(sv - 0.5, width_v) < _NEAR_KINK:
         _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
         cuts[3], cuts[5] = math.asinh(-sv / width_v), math.asinh((1.0 - sv) / width_v)
         n_mapped = 2 if cuts[3] < 0.0 < cuts[5] else 1

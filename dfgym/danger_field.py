@@ -10,7 +10,8 @@ and the cumulative field of a link is their integral over its wire-model segment
 ``r_s(s) = a + s (b - a)``, ``s in [0, 1]`` (eq 3), summed over links. :func:`danger_field`
 returns, at every point, SDF, DDF, the gradient dSDF/dq and the velocity gradient dDDF/dqd
 (eq 5), with dDDF/dqd = 0 where v_s = 0 (note 3). :func:`field_into` is the same computation
-for one configuration into preallocated outputs, without checks, for control loops.
+for one configuration into preallocated outputs, without checks, and :func:`field_of` the
+same at a ``RobotModel.kinematics`` result (what ``env.step`` and the controllers call).
 
 Method (``dfgym._field_kernel``, one link-point pair at a time)
 ---------------------------------------------------------------

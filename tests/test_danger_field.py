@@ -442,3 +442,27 @@ def test_kernels_compile_one_signature_each():
     np.testing.assert_array_equal(danger_field(params, *strided).ddf_dqd, expected.ddf_dqd)
     assert len(_field_kernel.field_one.signatures) == 1
     assert len(_field_kernel.field_batch.signatures) == 1
+
+
+@pytest.mark.parametrize("lambdas", EXPONENTS, ids=str)
+def test_translating_and_nearly_translating_links(lambdas):
+    """A link whose ends move (almost) alike: |v_s| is (almost) constant, its kink infinitely
+    wide or far off. Found in PPO training: the planar arm at its speed cap, qd = (20, -20),
+    moves link 2 in translation up to rounding (|v_b - v_a| ~ 1e-14), which once made the
+    sinh map about the slowest point degenerate (ZeroDivisionError)."""
+    params = DangerFieldParams(0.1, *lambdas)
+    a = np.array([[0.0, 0.0, 0.0], [-0.18309034628930804, -0.983096091486311, 0.0]])
+    b = np.array([[-0.18309034628930804, -0.983096091486311, 0.0], [-0.18602494391400556, -1.983091785545431, 0.0]])
+    ja = np.zeros((2, 3, 2))
+    ja[1, :2, 0] = 0.983096091486311, -0.18309034628930804
+    jb = ja.copy()
+    jb[0] = ja[1]
+    jb[1, :2] = [[1.983091785545431, 0.99999569405912], [-0.18602494391400556, -0.00293459762469753]]
+    points = np.array([[0.216, -1.429, 0.0], [0.225, -1.281, 0.0], [0.122, -1.174, 0.0]])
+    for qd in (np.array([20.0, -20.0]), np.array([20.0, -20.0 * (1 + 1e-9)]), np.array([3.0, -3.0])):
+        res = danger_field(params, a, b, ja, jb, qd, points)
+        sdf, ddf = quad_field(params, a, b, ja, jb, qd, points)
+        np.testing.assert_allclose(res.sdf, sdf, rtol=1e-6)
+        np.testing.assert_allclose(res.ddf, ddf, rtol=1e-6)
+        exact = np.array([quad_gradients(params, a, b, ja, jb, qd, r_j)[1] for r_j in points])
+        np.testing.assert_allclose(res.ddf_dqd, exact, rtol=0, atol=1e-6 * np.abs(exact).max())
