@@ -10,11 +10,21 @@ import math
 
 import numpy as np
 
+from dfgym._jit import njit
 
-def quaternion_from_matrix(rotation: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation matrix, with w >= 0 (Shepperd's method: the largest of
+
+def quaternion_from_matrix(rotation) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation matrix (3, 3), with w >= 0 (Shepperd's method: the largest of
     w^2, x^2, y^2, z^2 is computed first, so no division by a small number)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation.tolist()
+    return quaternion_of(np.array(rotation, dtype=np.float64))
+
+
+@njit
+def quaternion_of(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    """:func:`quaternion_from_matrix` compiled, for a C-contiguous float64 (3, 3) array."""
+    r00, r01, r02 = rotation[0, 0], rotation[0, 1], rotation[0, 2]
+    r10, r11, r12 = rotation[1, 0], rotation[1, 1], rotation[1, 2]
+    r20, r21, r22 = rotation[2, 0], rotation[2, 1], rotation[2, 2]
     trace = r00 + r11 + r22
     if trace > max(r00, r11, r22):
         w = 0.5 * math.sqrt(1.0 + trace)

@@ -20,8 +20,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dfgym._jit import njit
 from dfgym.models import KinematicsResult
-from dfgym.rotations import quaternion_from_matrix
+from dfgym.rotations import quaternion_of
 
 GOAL_SIZES = (2, 3, 7)
 
@@ -37,21 +38,35 @@ class AttractiveTerm(NamedTuple):
 def attractive(kin: KinematicsResult, goal: np.ndarray, k_p: float, k_o: float, zeta: float) -> AttractiveTerm:
     """U and -(grad U)^T of eq 18-19 for a goal of size 2, 3 or 7 (see the module docstring)."""
     size = goal.shape[0]
-    if size == 7:  # scalar arithmetic on Python floats: much faster than on 3-vectors
-        e_p = goal[:3] - kin.ee_position
-        x, y, z, w = quaternion_from_matrix(kin.ee_rotation)
-        xd, yd, zd, wd = goal[3:].tolist()
-        if x * xd + y * yd + z * zd + w * wd < 0.0:
-            xd, yd, zd, wd = -xd, -yd, -zd, -wd
-        px, py, pz = e_p.tolist()
-        s = k_p * (px * px + py * py + pz * pz) + k_o * ((xd - x) ** 2 + (yd - y) ** 2 + (zd - z) ** 2 + (wd - w) ** 2)
-        h = 0.5 * k_o  # e_o = eta eps_d - eta_d eps + eps x eps_d, eta = w, eps = (x, y, z)
-        weighted = np.array([k_p * px, k_p * py, k_p * pz, h * (w * xd - wd * x + y * zd - z * yd),
-                             h * (w * yd - wd * y + z * xd - x * zd), h * (w * zd - wd * z + x * yd - y * xd)])
-        jac = kin.ee_jacobian
-    else:
-        e_p = goal - kin.ee_position[:size]
-        s = k_p * (e_p @ e_p)
-        weighted = k_p * e_p
-        jac = kin.ee_jacobian[:size]
-    return AttractiveTerm(0.5 * s / (s + zeta), (zeta / (s + zeta) ** 2) * (weighted @ jac), e_p)
+    if size == 7:
+        minus_gradient, e_p = np.empty(kin.ee_jacobian.shape[1]), np.empty(3)
+        potential = _pose_terms(kin.ee_position, kin.ee_rotation, np.array(goal, dtype=np.float64),
+                                kin.ee_jacobian, k_p, k_o, zeta, minus_gradient, e_p)
+        return AttractiveTerm(potential, minus_gradient, e_p)
+    e_p = goal - kin.ee_position[:size]
+    s = k_p * (e_p @ e_p)
+    return AttractiveTerm(0.5 * s / (s + zeta), (zeta / (s + zeta) ** 2) * ((k_p * e_p) @ kin.ee_jacobian[:size]), e_p)
+
+
+@njit
+def _pose_terms(position, rotation, goal, jac, k_p, k_o, zeta, minus_gradient, e_p) -> float:
+    """Eq 18-19 for a pose goal (position, quaternion x, y, z, w): U, and -(grad U)^T into
+    ``minus_gradient`` and the position error into ``e_p``."""
+    x, y, z, w = quaternion_of(rotation)
+    xd, yd, zd, wd = goal[3], goal[4], goal[5], goal[6]
+    if x * xd + y * yd + z * zd + w * wd < 0.0:
+        xd, yd, zd, wd = -xd, -yd, -zd, -wd
+    for i in range(3):
+        e_p[i] = goal[i] - position[i]
+    px, py, pz = e_p[0], e_p[1], e_p[2]
+    s = k_p * (px * px + py * py + pz * pz) + k_o * ((xd - x) ** 2 + (yd - y) ** 2 + (zd - z) ** 2 + (wd - w) ** 2)
+    h = 0.5 * k_o  # e_o = eta eps_d - eta_d eps + eps x eps_d, eta = w, eps = (x, y, z)
+    weighted = (k_p * px, k_p * py, k_p * pz, h * (w * xd - wd * x + y * zd - z * yd),
+                h * (w * yd - wd * y + z * xd - x * zd), h * (w * zd - wd * z + x * yd - y * xd))
+    factor = zeta / (s + zeta) ** 2
+    for j in range(jac.shape[1]):
+        total = 0.0
+        for i in range(6):
+            total += weighted[i] * jac[i, j]
+        minus_gradient[j] = factor * total
+    return 0.5 * s / (s + zeta)
