@@ -6,6 +6,8 @@ and point cores, so it is exact to rounding, and it never shares code with the k
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pybullet as p
@@ -167,3 +169,32 @@ def test_bad_input_names_the_argument(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         min_surface_distance(**args)
+
+
+def test_hand_placed_bodies_on_both_robots():
+    """Distances worked out by hand, through the env's own path (info) on the planar arm and
+    through the robot model's capsules on the IRB-140 at its zero pose."""
+    from dfgym.scenarios import PlanarScenario
+
+    # planar arm straight along x (links on 0..1 and 1..2 m, radius 2 cm); a post of radius
+    # 0.1 m centred 0.3 m off link 2 at x = 1.5: surface distance 0.3 - 0.02 - 0.1
+    post = PlanarScenario(start_q=(0.0, 0.0), goal=(0.0, 1.5), obstacles=((1.5, 0.3, 0.1),))
+    env = gym.make("dfgym/PlanarReach-v0", scenario=post, perturb=False)
+    _, info = env.reset(seed=0)
+    assert info["min_distance"] == pytest.approx(0.3 - 0.02 - 0.1, abs=1e-12)
+    env.close()
+    # IRB-140 at q = 0: the flange (tool0) at (0.515, 0, 0.712) ends the wrist capsule (radius
+    # 0.035) on the x axis; a sphere of radius 0.05 0.2 m beyond it on that axis: 0.2 - 0.035 - 0.05
+    model = load_robot("irb140")
+    kin = model.kinematics(np.zeros(6))
+    np.testing.assert_allclose(kin.b[-1], [0.515, 0.0, 0.712], atol=1e-12)
+    sphere = np.array([[[0.715, 0.0, 0.712], [0.715, 0.0, 0.712]]])
+    got = min_surface_distance(kin.a, kin.b, model.link_radii, sphere, [0.05])
+    assert got == pytest.approx(0.2 - 0.035 - 0.05, abs=1e-12)
+    # a capsule (radius 0.02) lying along y, 0.25 m above the forearm's axis at x = 0.38: the
+    # forearm (joint_4 -> joint_5, radius 0.045) is 0.25 - 0.045 away, but the end of link 3's
+    # fatter capsule (radius 0.08, ending at joint_4 = (0.309, 0, 0.712)) is nearer
+    bar = np.array([[[0.38, -0.5, 0.962], [0.38, 0.5, 0.962]]])
+    by_hand = min(0.25 - 0.045, math.hypot(0.38 - 0.309, 0.25) - 0.08) - 0.02
+    assert by_hand < 0.25 - 0.045 - 0.02
+    assert min_surface_distance(kin.a, kin.b, model.link_radii, bar, [0.02]) == pytest.approx(by_hand, abs=1e-12)
