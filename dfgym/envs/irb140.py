@@ -208,14 +208,16 @@ class IRB140Env(DangerFieldEnv, EzPickle):
 
     def _wrench(self, contacts) -> np.ndarray:
         """Contact force and torque (about the flange) on the wrist-sensor side, world axes."""
+        wrench = np.zeros(6)
+        sensed = [c for c in contacts if c[3] in self._sensor_links]
+        if not sensed:
+            return wrench
         flange = np.array(p.getLinkState(self.arm.body, self.arm.joints[-1],
                                          physicsClientId=self._cid)[4])
-        wrench = np.zeros(6)
-        for c in contacts:
-            if c[3] in self._sensor_links:
-                force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
-                wrench[:3] += force
-                wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)
+        for c in sensed:
+            force = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+            wrench[:3] += force
+            wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)
         return wrench
 
     _camera = dict(target=(0.5, -0.3, -0.1), distance=3.0, yaw=-50.0, pitch=-30.0)

@@ -97,17 +97,23 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
 
     def _scene_points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if not self.moving:
-            points, velocities = self._centres, np.zeros_like(self._centres)
-        else:
-            angle = self._frequency * t + self._phase
-            points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
-            velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
-            for body, point in zip(self._collision_bodies, points):
-                p.resetBasePositionAndOrientation(body, point, (0, 0, 0, 1), physicsClientId=self._cid)
+            if t == 0.0:  # static posts: placed once per episode
+                self._place_posts(self._centres)
+                self._static_points = self._centres, np.zeros_like(self._centres)
+            return self._static_points
+        angle = self._frequency * t + self._phase
+        points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
+        velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
+        for body, point in zip(self._collision_bodies, points):
+            p.resetBasePositionAndOrientation(body, point, (0, 0, 0, 1), physicsClientId=self._cid)
+        self._place_posts(points)
+        return points, velocities
+
+    def _place_posts(self, points: np.ndarray) -> None:
+        """The posts' capsule axes: vertical, OBSTACLE_HEIGHT long, centred on ``points``."""
         self._post_ends[:, 0] = points
         self._post_ends[:, 1] = points
         self._post_ends[:, :, 2] += (-0.5 * OBSTACLE_HEIGHT, 0.5 * OBSTACLE_HEIGHT)
-        return points, velocities
 
     def _scene_capsules(self) -> tuple[np.ndarray, np.ndarray]:
         return self._post_ends, self._post_radii
