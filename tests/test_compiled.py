@@ -56,15 +56,45 @@ def _dispatchers() -> dict[str, CPUDispatcher]:
 
 
 def test_kernels_compile_a_fixed_small_set_of_signatures():
-    """After the envs, the controllers and the batched field ran (read-only, non-contiguous
-    Pinocchio arrays among their inputs), each kernel has at most two signatures."""
+    """After the envs, the controllers and the batched field ran, running them again on
+    observations of other layouts (read-only, non-contiguous, float32, lists) compiles nothing
+    new, and no kernel has more than a few signatures (internal helpers get one per caller)."""
     exec(compile(_WORKLOAD, "<workload>", "exec"), {})
     dispatchers = _dispatchers()
-    assert dispatchers, "no compiled kernel found"
-    used = {name: d.signatures for name, d in dispatchers.items() if d.signatures}
-    assert used, "the workload ran no kernel"
-    for name, signatures in used.items():
-        assert len(signatures) <= 2, (name, signatures)
+    before = {name: len(d.signatures) for name, d in dispatchers.items()}
+    assert any(before.values()), "the workload ran no kernel"
+    for env_id in dfgym.ENV_IDS:
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=1)
+        for name in ("passivity", "firas", "pd"):
+            policy = make_policy(name, env)
+            for variant in (_read_only, _strided, _float32, _lists):
+                action = policy.predict(variant(obs))[0]
+                obs = env.step(variant({"a": action})["a"])[0]
+        env.close()
+    grown = {name: d.signatures for name, d in dispatchers.items() if len(d.signatures) > before[name]}
+    assert not grown, grown
+    for name, d in dispatchers.items():
+        assert len(d.signatures) <= 4, (name, d.signatures)
+
+
+def _read_only(obs):
+    out = {k: np.array(v) for k, v in obs.items()}
+    for v in out.values():
+        v.flags.writeable = False
+    return out
+
+
+def _strided(obs):
+    return {k: np.repeat(np.asarray(v)[..., None], 2, axis=-1)[..., 0] for k, v in obs.items()}
+
+
+def _float32(obs):
+    return {k: np.asarray(v, dtype=np.float32) for k, v in obs.items()}
+
+
+def _lists(obs):
+    return {k: np.asarray(v).tolist() for k, v in obs.items()}
 
 
 def _run(code: str, env: dict[str, str], cwd: Path, wrap: list[str] | None = None) -> str:
