@@ -5,7 +5,13 @@ Compiled functions are cached (``cache=True``) so that a new process, a spawned 
 numba keeps the cache in ``__pycache__`` next to the source where it can write there, else in
 the user's cache folder. Where neither is writable (a read-only site-packages and HOME, as
 in some containers) it could not cache at all, so dfgym then points it to
-``<temp dir>/dfgym-numba-<user>``. ``NUMBA_CACHE_DIR``, when set, always wins.
+``<temp dir>/dfgym-numba-<user>`` (numba has one cache setting per process, so other numba
+users of that process cache there too). ``NUMBA_CACHE_DIR``, when set, always wins.
+
+numba invalidates a cached kernel when its own source file changes, not when a kernel or
+constant it uses from another file does: after editing such a file in a development checkout
+(e.g. ``rotations.py``, used by ``policies/attractive.py``), remove the ``__pycache__/*.nbi``
+files (or the cache folder) once. Installed packages are not affected.
 """
 
 from __future__ import annotations

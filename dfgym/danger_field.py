@@ -170,7 +170,7 @@ def field_of(params: DangerFieldParams, kin, qd, points) -> DangerFieldResult:
     raises the ValueError of :func:`danger_field`, naming the argument.
     """
     qd, points = _as_float_array("qd", qd), _as_float_array("points", points)
-    m, n = points.shape[0], kin.ja.shape[-1]
+    m, n = (points.shape[0] if points.ndim else 0), kin.ja.shape[-1]
     sdf, ddf, grad_sdf, ddf_dqd = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
     if qd.shape != (n,) or points.ndim != 2 or points.shape[1] != 3 or not math.isfinite(_kernel.field_one(
             params.eps, params.lambda1, params.lambda2, params.lambda3, kin.a, kin.b, kin.ja, kin.jb, qd, points,

@@ -16,7 +16,13 @@ from dfgym._jit import njit
 def quaternion_from_matrix(rotation) -> tuple[float, float, float, float]:
     """(x, y, z, w) of a rotation matrix (3, 3), with w >= 0 (Shepperd's method: the largest of
     w^2, x^2, y^2, z^2 is computed first, so no division by a small number)."""
-    return quaternion_of(np.array(rotation, dtype=np.float64))
+    try:
+        matrix = np.array(rotation, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError("rotation must be a 3 x 3 array of real numbers") from None
+    if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
+        raise ValueError(f"rotation must be a finite 3 x 3 matrix, got shape {matrix.shape}")
+    return quaternion_of(matrix)
 
 
 @njit

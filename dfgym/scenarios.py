@@ -55,10 +55,10 @@ def link_surface_distance(q, obstacles) -> float:
 
 @dataclass(frozen=True)
 class PlanarScenario:
-    """Start, goal and cylindrical obstacles of a planar reaching task (section 4).
+    """Start, goal and obstacles (posts) of a planar reaching task (section 4).
 
     ``start_q``: start configuration (rad), zero velocity. ``goal``: end-effector goal (x, y)
-    (m). ``obstacles``: (x, y, radius) of vertical cylinders (m). The env perturbs ``start_q``
+    (m). ``obstacles``: (x, y, radius) of vertical posts (capsules) (m). The env perturbs ``start_q``
     uniformly within +- ``start_noise`` (rad) per joint and the goal uniformly within a disc of
     radius ``goal_noise`` (m); see :meth:`perturbed`. Validation guarantees that every such
     perturbation is again a valid scenario.

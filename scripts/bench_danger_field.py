@@ -3,9 +3,9 @@
     python scripts/bench_danger_field.py [--repeat 7] [--no-compile]
 
 Single call on the IRB-140's real geometry (5 segments x 6 human points x 6 joints, value
-and both gradients; inputs as the env has them: Pinocchio's read-only, non-contiguous
-kinematics and the human points of IRB140Cycle-v0 under the passivity controller while the
-human works beside the robot), through ``danger_field`` and through ``field_into``. Baseline:
+and both gradients; inputs as the env has them: RobotModel.kinematics results and the
+human points of IRB140Cycle-v0 under the passivity controller while the human works beside
+the robot), through ``danger_field`` and through ``field_into``. Baseline:
 one raw ``p.stepSimulation`` of the IRB-140 world after reset (target: at most 1.0 x).
 Batched: planar-arm configurations per second (2 segments x 6 points; target 100,000/s on one
 core), with 1 and 2 numba threads. The NumPy implementation this kernel replaced (read from

@@ -10,7 +10,7 @@ For each eps of the danger field (eq 1-3) on the nominal planar scenario, prints
   eq 8 integrated in NumPy (Pinocchio's forward dynamics, RK4 at 1 ms, the torque held over
   each 4 ms control period and clipped to the 50 N m effort limit, as in the env; no contacts):
   final error, time to come within 2 cm, the minimum distance between the arm's surface
-  (segments widened by 2 cm) and the cylinders' surfaces (negative = penetration), and the
+  (segments widened by 2 cm) and the posts' surfaces (negative = penetration), and the
   number of control periods whose torque the limit clipped.
 Then, at DEFAULT_EPS, the same for ``--draws`` perturbed scenarios (start and goal drawn with
 the nominal noise ranges, seeded): FIRAS must be trapped and the passivity controller reach the

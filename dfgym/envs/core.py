@@ -38,7 +38,8 @@ from dfgym.models import RobotModel, load_robot
 from dfgym.sim import World
 
 DISTANCE_CAP = 1.0
-"""min_distance is reported up to this value (m); farther bodies are not measured."""
+"""min_distance is reported up to this value (m): farther distances read as the cap
+(``surface_distance`` is not capped)."""
 REACH = {"planar2dof": 2.0, "irb140": 1.0}
 """Distance (m) bounding every wire-model point from the base, per robot."""
 GOAL_RANGE = 2.0
