@@ -123,8 +123,7 @@ def test_irb140_cycle_safety_columns_against_pybullet(tmp_path, capsys):
         for s in p.getLinkStates(body, links, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid):
             com, frame, v, w = (np.array(s[i]) for i in (0, 4, 6, 7))
             speed = max(speed, np.linalg.norm(v + np.cross(w, frame - com)))
-        distance = min(min((c[8] for c in p.getClosestPoints(body, h, 10.0, physicsClientId=cid)), default=10.0)
-                       for h in base.human.body_ids)
+        distance = base.world.min_distance(body, base.human.body_ids, 10.0)  # PyBullet's closest points
         below += distance < protective_separation(speed)
         contacts += sum(c[2] in base.human.regions for c in p.getContactPoints(bodyA=body, physicsClientId=cid))
     env.close()

@@ -49,14 +49,6 @@ def test_segment_distance_against_brute_force(case):
         assert got == pytest.approx(expected, abs=np.linalg.norm(p1 - p0) / 2000.0 + 1e-12)
 
 
-def _closest(client, body_a, bodies_b, cap=10.0) -> float:
-    best = cap
-    for b in bodies_b:
-        for point in client.getClosestPoints(bodyA=body_a, bodyB=b, distance=cap):
-            best = min(best, point[8])
-    return best
-
-
 def _capsule_pose(a, b):
     """Centre, orientation (z along b - a) and length of a capsule between cap centres a and b."""
     axis = b - a
@@ -88,7 +80,7 @@ def test_capsules_against_pybullet():
             for (a, b), r in zip(other[1:], other_r[1:]):
                 centre, q, length = _capsule_pose(a, b)
                 bodies_b.append(world.create_capsule(r, length, centre.tolist(), q))
-            expected = min(_closest(world.client, a, bodies_b) for a in body_a)
+            expected = min(world.min_distance(a, bodies_b, 10.0) for a in body_a)
             got = min_surface_distance(robot[:, 0], robot[:, 1], robot_r, other, other_r)
             assert got == pytest.approx(expected, abs=1e-6), trial
             for body in body_a + bodies_b:
@@ -137,11 +129,10 @@ def test_env_min_distance_against_pybullet(env_id):
     env.action_space.seed(1)
     bodies = [b for b in env._collision_bodies if b != getattr(env, "_table", None)]
     cid = env.world.id
-    client = env.world.client
     checked = 0
     for step in range(400):
         if step % 20 == 0:
-            expected = _closest(client, env.arm.body, bodies)
+            expected = env.world.min_distance(env.arm.body, bodies, 10.0)
             assert env.surface_distance == pytest.approx(expected, abs=1e-6), step
             assert info["min_distance"] == pytest.approx(min(expected, 1.0), abs=1e-6), step
             checked += 1

@@ -151,8 +151,7 @@ def sweep(human_angle, human_radius, joint1_action, ramp_steps, steps):
             speeds.append(np.linalg.norm(v + np.cross(w, frame - com)))
         out["speed"].append(max(speeds))
         # separation without the env's cap
-        out["distance"].append(min(min((c[8] for c in p.getClosestPoints(body, h, 10.0, physicsClientId=cid)), default=10.0)
-                                   for h in base.human.body_ids))
+        out["distance"].append(base.world.min_distance(body, base.human.body_ids, 10.0))  # PyBullet's closest points
         for c in p.getContactPoints(bodyA=body, physicsClientId=cid):
             if c[2] not in human:
                 continue

@@ -222,7 +222,8 @@ class World:
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
     def min_distance(self, body_a: int, bodies_b: Sequence[int], max_distance: float) -> float:
-        """Smallest surface distance (m) from body A to any of ``bodies_b``.
+        """Smallest surface distance (m) from body A to any of ``bodies_b``, by PyBullet's
+        getClosestPoints (the oracle of the closed-form ``dfgym.distances`` in the tests).
 
         Negative when they penetrate; ``max_distance`` when nothing is closer than that
         (PyBullet's getClosestPoints only looks that far).
