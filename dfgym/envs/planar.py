@@ -61,6 +61,8 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
             goal_dim=2, n_points=len(scenario.obstacles), render_mode=render_mode,
         )
         self._centres = scenario.points
+        self._still = self._centres, np.zeros_like(self._centres)  # static posts: points, velocities
+        self._place_posts(self._centres)
         self._amplitude = np.zeros((2, *self._centres.shape))
         self._frequency = np.zeros((2, len(self._centres), 1))
         self._phase = np.zeros((2, *self._centres.shape))
@@ -97,10 +99,7 @@ class PlanarEnv(DangerFieldEnv, EzPickle):
 
     def _scene_points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if not self.moving:
-            if t == 0.0:  # static posts: placed once per episode
-                self._place_posts(self._centres)
-                self._static_points = self._centres, np.zeros_like(self._centres)
-            return self._static_points
+            return self._still
         angle = self._frequency * t + self._phase
         points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
         velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
