@@ -172,9 +172,8 @@ def field_of(params: DangerFieldParams, kin, qd, points) -> DangerFieldResult:
     qd, points = _as_float_array("qd", qd), _as_float_array("points", points)
     m, n = (points.shape[0] if points.ndim else 0), kin.ja.shape[-1]
     sdf, ddf, grad_sdf, ddf_dqd = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
-    if qd.shape != (n,) or points.ndim != 2 or points.shape[1] != 3 or not math.isfinite(_kernel.field_one(
-            params.eps, params.lambda1, params.lambda2, params.lambda3, kin.a, kin.b, kin.ja, kin.jb, qd, points,
-            sdf, ddf, grad_sdf, ddf_dqd)):
+    if qd.shape != (n,) or points.ndim != 2 or points.shape[1] != 3 or not math.isfinite(
+            field_into(params, kin.a, kin.b, kin.ja, kin.jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)):
         return danger_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points)  # raises the right error
     return DangerFieldResult(sdf, ddf, grad_sdf, ddf_dqd)
 
