@@ -164,10 +164,10 @@ class EpisodeRecorder:
                                  physicsClientId=self._cid)
         links = {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(self._links, states)}
         ends = self._human.capsule_ends
+        # centre and unit axis of every body; a sphere (zero length) keeps z, so it never turns
         axes = ends[:, 1] - ends[:, 0]
         lengths = np.linalg.norm(axes, axis=1, keepdims=True)
-        # centre and axis of every body (a sphere's axis never turns)
-        axes = np.where(lengths > 0.0, axes / np.where(lengths > 0.0, lengths, 1.0), (0.0, 0.0, 1.0))
+        axes = np.divide(axes, lengths, out=np.tile((0.0, 0.0, 1.0), (len(axes), 1)), where=lengths > 0.0)
         human = {body: (0.5 * (ends[i, 0] + ends[i, 1]), axes[i]) for i, body in enumerate(self._human.body_ids)}
         return links, human
 
