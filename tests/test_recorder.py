@@ -122,19 +122,25 @@ def test_contact_torque_balances_the_applied_torque_at_rest():
 
 
 # ------------------------------------------------------------------ IRB-140 and a static human
+def recorded_cell(human_script, **human_params):
+    """IRB140Cycle-v0 with ``human_script``, reset with seed 0, and a recorder on it (the
+    passivity controller's storage function, as in ``dfgym eval``)."""
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script=human_script, human_params=human_params)
+    obs, info = env.reset(seed=0)
+    recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
+    recorder.reset(obs, info)
+    return env, obs, recorder
+
+
 def sweep(human_angle, human_radius, joint1_action, ramp_steps, steps):
     """Joint 1 ramped for ``ramp_steps`` then held at constant speed; a static human at
     (radius, angle) around the base, facing it. Returns what the recorder and the oracles saw."""
     position = (human_radius * math.cos(human_angle), human_radius * math.sin(human_angle))
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="static",
-                   human_params={"position": position, "heading": human_angle + math.pi})
-    obs, info = env.reset(seed=0)
+    env, obs, recorder = recorded_cell("static", position=position, heading=human_angle + math.pi)
     base = env.unwrapped
     cid, body, model = base.world.id, base.arm.body, base.robot_model
     names = link_names(cid, body)
     human = dict(zip(base.human.body_ids, BODY_NAMES))
-    recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
-    recorder.reset(obs, info)
     links = list(range(p.getNumJoints(body, physicsClientId=cid)))
     out = {k: [] for k in ("speed", "distance", "contacts")}
     previous = obs
@@ -236,16 +242,12 @@ def test_contact_speeds_with_a_moving_human():
     push it): relative speeds by hand from PyBullet's body poses before and after each step
     (centre and capsule axis, the axis turned by the smallest rotation) and Pinocchio's link
     velocities; the human's own speed dominates, so a recorder that ignored it would fail."""
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="reach_into_workspace",
-                   human_params=dict(target=(0.45, 0.1, 0.45), start_time=0.2, reach_time=0.6,
-                                     hold_time=0.3, return_time=0.6))
-    obs, info = env.reset(seed=0)
+    env, obs, recorder = recorded_cell("reach_into_workspace", target=(0.45, 0.1, 0.45), start_time=0.2,
+                                       reach_time=0.6, hold_time=0.3, return_time=0.6)
     base = env.unwrapped
     cid, body, model = base.world.id, base.arm.body, base.robot_model
     names = link_names(cid, body)
     human = dict(zip(base.human.body_ids, BODY_NAMES))
-    recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
-    recorder.reset(obs, info)
 
     def poses():
         out = {}
