@@ -6,8 +6,9 @@ The same PPO set-up everywhere (MlpPolicy 64x64, n_steps 1024 per env, batch 256
 one torch thread, CPU), 1 env and 2 SubprocVecEnv. dfgym envs run in the training wrappers of
 ``dfgym train`` at a 40 ms decision period (``DecisionPeriod(env, 10)``), the control rate of
 PandaReach-v3 (25 Hz, 20 physics substeps). fps = agent steps per wall second of
-``model.learn`` (rollouts and updates), median of ``--repeat`` runs. Target (issue 6): every
-dfgym figure >= 1.5x PandaReach-v3's with as many envs, measured in the same run. panda-gym is a
+``model.learn`` (rollouts and updates), median of ``--repeat`` runs. Targets (issue 12):
+PlanarReach-v0 >= 1.5x and IRB140Reach-v0 >= 1.0x PandaReach-v3's with as many envs, measured
+in the same run. panda-gym is a
 benchmark-only dependency (``pip install panda-gym``); without it only the dfgym figures print.
 
 Two more rows bound what any env can reach: ``no-op env``, the same PPO on an env whose step
@@ -129,9 +130,9 @@ def main() -> None:
         noop = fps(NoOpEnv, n_envs, args.steps, args.repeat)
         ratio = f"   {noop / panda:.2f}x PandaReach-v3: the ceiling of any env" if panda else ""
         print(f"{'no-op env':22s} {n_envs} env(s): {noop:7.0f} fps{ratio}")
-        for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
+        for env_id, target in (("dfgym/PlanarReach-v0", 1.5), ("dfgym/IRB140Reach-v0", 1.0)):
             rate = fps(functools.partial(agent_env, env_id), n_envs, args.steps, args.repeat)
-            ratio = f"   {rate / panda:.2f}x PandaReach-v3 (target 1.5x)" if panda else ""
+            ratio = f"   {rate / panda:.2f}x PandaReach-v3 (target {target}x)" if panda else ""
             print(f"{env_id.split('/')[-1]:22s} {n_envs} env(s): {rate:7.0f} fps{ratio}")
         if panda is not None and n_envs == 1:
             budget = 1.0 / (1.5 * panda) - 1.0 / noop  # one process: SB3's time plus the env's
