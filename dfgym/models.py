@@ -36,6 +36,7 @@ class KinematicsResult:
         then angular, LOCAL_WORLD_ALIGNED (origin of the frame, world axes).
     a, b, ja, jb and ee_position are views of two arrays owned by this result (b[i] is a[i + 1]),
     C-contiguous and writeable: the layout the compiled danger field takes without a copy.
+    :meth:`RobotModel.kinematics` returns the same result again for the same q: do not modify it.
     """
 
     a: np.ndarray
@@ -80,6 +81,7 @@ class RobotModel:
                 link.remove(collision)
         self.model = pin.buildModelFromXML(ElementTree.tostring(urdf, encoding="unicode"))
         self._data = self.model.createData()
+        self._last: tuple[bytes, KinematicsResult] | None = None  # the latest kinematics, by q's bytes
         model = self.model
         n = model.nq
         if not model.existFrame(ee_frame):
@@ -172,15 +174,22 @@ class RobotModel:
         return x
 
     def kinematics(self, q: np.ndarray) -> KinematicsResult:
-        """Wire model, its Jacobians and the end-effector pose and Jacobian, in one pass."""
+        """Wire model, its Jacobians and the end-effector pose and Jacobian, in one pass.
+
+        The same q as the previous call (bit for bit) returns the previous result: within one
+        env step the env, the policy and the evaluation's recorder read the same configuration.
+        """
         q = self._check(q, "q")
+        key = q.tobytes()
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
         pin.computeJointJacobians(self.model, self._data, q)  # also runs forward kinematics
         pin.updateFramePlacement(self.model, self._data, self._ee_id)
         points = np.array(self._point_views)
         jp = np.empty((len(points), 3, self.nq))
         ee_jacobian = np.empty((6, self.nq))
         _point_jacobians(np.ascontiguousarray(self._joint_jacobians), points, self._point_columns, jp, ee_jacobian)
-        return KinematicsResult(
+        result = KinematicsResult(
             a=points[:-1],
             b=points[1:],
             ja=jp[:-1],
@@ -189,6 +198,8 @@ class RobotModel:
             ee_rotation=self._ee_rotation_view.copy(),
             ee_jacobian=ee_jacobian,
         )
+        self._last = (key, result)
+        return result
 
     def segments(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wire-model segment endpoints (a, b), each (L, 3), in the world frame."""

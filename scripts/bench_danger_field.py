@@ -5,8 +5,10 @@
 Single call on the IRB-140's real geometry (5 segments x 6 human points x 6 joints, value
 and both gradients; inputs as the env has them: RobotModel.kinematics results and the
 human points of IRB140Cycle-v0 under the passivity controller while the human works beside
-the robot), through ``danger_field`` and through ``field_into``. Baseline:
-one raw ``p.stepSimulation`` of the IRB-140 world after reset (target: at most 1.0 x).
+the robot), through ``danger_field`` and through ``field_into``. Baselines: one raw
+``p.stepSimulation`` of the IRB-140 world after reset (the robot at home, the human away: the
+cheapest step, target at most 1.0 x) and at the same states as the danger-field inputs (median
+over them of the first 20 steps from each restored state).
 Batched: planar-arm configurations per second (2 segments x 6 points; target 100,000/s on one
 core), with 1 and 2 numba threads. The NumPy implementation this kernel replaced (read from
 git, commit ``OLD_COMMIT``) is timed too when the script runs in a checkout. Compile time:
@@ -67,23 +69,30 @@ def old_implementation():
 
 
 def irb140_inputs(n_samples: int = 20):
-    """Baseline step time (s) and (params, kinematics, qd, points) while the human is near."""
+    """Step time (s) after reset and at the sample states, and (params, kinematics, qd, points)
+    while the human is near."""
     env = gym.make("dfgym/IRB140Cycle-v0").unwrapped
     obs, _ = env.reset(seed=0)
     client = env.world.id
     step = median_seconds(lambda: p.stepSimulation(physicsClientId=client), 2000, 7)
     obs, _ = env.reset(seed=0)  # the baseline's steps moved the world
     policy = PassivityController.from_env(env)
-    samples = []
+    samples, states = [], []
     for k in range(8500):  # the human walks in at about 7 s and works beside the table
         obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
         if k >= 1750 and k % 300 == 0 and len(samples) < n_samples:
             samples.append((env.robot_model.kinematics(obs["q"]), obs["qd"].copy(), obs["points"].copy()))
+            states.append(env.world.save_state())
         if terminated or truncated:
             break
+    at_samples = []
+    for state in states:
+        env.world.restore_state(state)
+        at_samples.append(median_seconds(lambda: (env.world.restore_state(state), p.stepSimulation(physicsClientId=client)), 20, 7))
+    restore = median_seconds(lambda: env.world.restore_state(states[0]), 20, 7)
     params = env.danger_field_params
     env.close()
-    return step, params, samples
+    return step, float(np.median(at_samples)) - restore, params, samples
 
 
 def compile_seconds() -> tuple[float, float]:
@@ -106,7 +115,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     old = old_implementation()
 
-    step, params, samples = irb140_inputs()
+    step, step_near, params, samples = irb140_inputs()
     m, n = len(samples[0][2]), len(samples[0][1])
     outputs = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
     prepared = [[np.ascontiguousarray(x, dtype=np.float64) for x in (k.a, k.b, k.ja, k.jb, qd, pts)] for k, qd, pts in samples]
@@ -133,9 +142,9 @@ def main() -> None:
 
     print(f"danger_field, medians of {args.repeat} timings")
     print(f"IRB-140, 5 segments x 6 human points x 6 joints, {len(samples)} configurations with the human near (eps {params.eps:g}):")
-    print(f"  baseline, one p.stepSimulation of the IRB-140 world: {step * 1e6:8.1f} us")
-    print(f"  danger_field (Pinocchio's arrays):                   {single * 1e6:8.1f} us   {single / step:5.2f} x the step (target <= 1.0)")
-    print(f"  field_into (prepared arrays, preallocated outputs):  {low_level * 1e6:8.1f} us   {low_level / step:5.2f} x the step")
+    print(f"  baseline, one p.stepSimulation of the IRB-140 world: {step * 1e6:8.1f} us after reset, {step_near * 1e6:.1f} us at the same states")
+    print(f"  danger_field (Pinocchio's arrays):                   {single * 1e6:8.1f} us   {single / step:5.2f} x the step after reset (target <= 1.0), {single / step_near:.2f} x at the same states")
+    print(f"  field_into (prepared arrays, preallocated outputs):  {low_level * 1e6:8.1f} us   {low_level / step:5.2f} x the step after reset, {low_level / step_near:.2f} x at the same states")
     if old is not None:
         old_params = old.DangerFieldParams(params.eps, params.lambda1, params.lambda2, params.lambda3)
         numpy_single = per_sample(lambda k, qd, pts: old.danger_field(old_params, k.a, k.b, k.ja, k.jb, qd, pts))
