@@ -300,8 +300,13 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
     """Danger field of one configuration into preallocated outputs; returns the sum of all outputs.
 
     a, b (L, 3); ja, jb (L, 3, n); qd (n,); points (m, 3); sdf, ddf (m,); grad_sdf, ddf_dqd (m, n).
+    Other shapes write nothing and return NaN (``danger_field`` then names the argument).
     """
     n_links, n_joints, n_points = a.shape[0], qd.shape[0], points.shape[0]
+    if (n_links == 0 or n_joints == 0 or a.shape[1] != 3 or b.shape != a.shape or points.shape[1] != 3
+            or ja.shape != (n_links, 3, n_joints) or jb.shape != ja.shape or sdf.shape[0] != n_points
+            or ddf.shape[0] != n_points or grad_sdf.shape != (n_points, n_joints) or ddf_dqd.shape != grad_sdf.shape):
+        return np.nan
     closed = lam1 == 2.0
     zeros = np.empty(_MAX_ZEROS, dtype=np.complex128)
     n_zeros = _field_zeros(eps, lam1, lam3, closed, zeros)

@@ -123,16 +123,20 @@ def danger_field(
     """
     if not isinstance(params, DangerFieldParams):
         raise ValueError(f"params must be a DangerFieldParams, got {type(params).__name__}")
-    arrays = [_as_float_array(name, value) for name, value in zip(_ARGS, (a, b, ja, jb, qd, points))]
-    batched = _check_shapes(*arrays)
-    lead, m, n = arrays[0].shape[:-2], arrays[5].shape[-2], arrays[4].shape[-1]
-    out = np.empty((*lead, m)), np.empty((*lead, m)), np.empty((*lead, m, n)), np.empty((*lead, m, n))
-    kernel = _kernel.field_batch if batched else _kernel.field_one
-    if batched and arrays[5].ndim == 2:
-        arrays[5] = arrays[5][None]
-    total = kernel(params.eps, params.lambda1, params.lambda2, params.lambda3, *arrays, *out)
+    a, b, ja, jb, qd, points = arrays = [_as_float_array(name, value) for name, value in zip(_ARGS, (a, b, ja, jb, qd, points))]
+    if (a.ndim, b.ndim, ja.ndim, jb.ndim, qd.ndim, points.ndim) == (2, 2, 3, 3, 1, 2):  # the kernel checks the sizes
+        m, n = points.shape[0], qd.shape[0]
+        out = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
+        total = _kernel.field_one(params.eps, params.lambda1, params.lambda2, params.lambda3, *arrays, *out)
+    else:
+        _check_shapes(*arrays)
+        lead, m, n = a.shape[:-2], points.shape[-2], qd.shape[-1]
+        out = np.empty((*lead, m)), np.empty((*lead, m)), np.empty((*lead, m, n)), np.empty((*lead, m, n))
+        total = _kernel.field_batch(params.eps, params.lambda1, params.lambda2, params.lambda3,
+                                    a, b, ja, jb, qd, points if points.ndim == 3 else points[None], *out)
     # Non-finite input always reaches the output, so one check of its sum covers all of it.
     if not math.isfinite(total):
+        _check_shapes(*arrays)
         for name, x in zip(_ARGS, arrays):
             if not np.isfinite(x).all():
                 raise ValueError(f"{name} must be finite (it contains NaN or inf)")
@@ -145,8 +149,9 @@ def field_into(params: DangerFieldParams, a, b, ja, jb, qd, points, sdf, ddf, gr
 
     For a control loop: all arguments C-contiguous, writeable float64 NumPy arrays of the
     shapes of :func:`danger_field` (unbatched), outputs ``sdf``, ``ddf`` (m,) and ``grad_sdf``,
-    ``ddf_dqd`` (m, n) preallocated; nothing is validated (other dtypes or layouts compile a
-    new signature, ~5 s). Returns the sum of all outputs, not finite if any input was not.
+    ``ddf_dqd`` (m, n) preallocated; only the sizes are checked (other dtypes, layouts or
+    numbers of dimensions compile a new signature, ~5 s). Returns the sum of all outputs, not
+    finite if any input was not or a size did not match (nothing is written then).
     """
     return _kernel.field_one(params.eps, params.lambda1, params.lambda2, params.lambda3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)
 
@@ -167,11 +172,12 @@ def field_of(params: DangerFieldParams, kin, qd, points) -> DangerFieldResult:
 
 
 _ARGS = ("a", "b", "ja", "jb", "qd", "points")
+_FLOAT64 = np.dtype(np.float64)
 
 
 def _as_float_array(name: str, value) -> np.ndarray:
     """``value`` as a C-contiguous, writeable float64 array: the one layout the kernels take."""
-    if type(value) is not np.ndarray or value.dtype != np.float64:
+    if type(value) is not np.ndarray or value.dtype is not _FLOAT64:
         try:
             value = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):

@@ -1,5 +1,7 @@
 """dfgym.danger_field against independent computations of eq 1-7."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -412,6 +414,13 @@ def test_field_into_matches_danger_field():
     for out, name in zip(outputs, ("sdf", "ddf", "grad_sdf", "ddf_dqd")):
         np.testing.assert_array_equal(out, getattr(res, name))
     assert total == pytest.approx(sum(x.sum() for x in outputs), rel=1e-12)
+    # sizes that do not match: NaN, nothing written, no new signature
+    for args in ((a, b, ja[:, :, :3].copy(), jb, qd, points), (a, b[:-1].copy(), ja, jb, qd, points),
+                 (a, b, ja, jb, qd, points[:3].copy())):
+        untouched = [np.zeros_like(x) for x in outputs]
+        assert math.isnan(field_into(params, *args, *untouched))
+        assert not any(x.any() for x in untouched)
+    assert len(_field_kernel.field_one.signatures) == 1
 
 
 def test_kernels_compile_one_signature_each():
