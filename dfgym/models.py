@@ -11,8 +11,8 @@ can hold its own. One RobotModel is not meant to be called from several threads 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 from xml.etree import ElementTree
 
 import numpy as np
@@ -22,11 +22,11 @@ from dfgym._assets import asset_path
 from dfgym._jit import njit
 from dfgym.robots import robot_spec
 
+_FLOAT64 = np.dtype(np.float64)
 # Segments shorter than this (m) are dropped from the wire model.
 _MIN_SEGMENT_LENGTH = 1e-9
 
-@dataclass(frozen=True, slots=True)
-class KinematicsResult:
+class KinematicsResult(NamedTuple):
     """Everything the danger field and the controllers need at one configuration.
 
     a, b: (L, 3) segment start and end points in the world frame; b[i] is a[i + 1].
@@ -92,6 +92,7 @@ class RobotModel:
                 f"{self.urdf_path}: expected a serial chain of 1-DOF joints ending at {ee_frame!r}"
             )
         self.nq = n
+        self._shape = (n,)
         self.joint_names = tuple(model.names[j] for j in range(1, model.njoints))
         self.ee_frame = ee_frame
         self.q_lower = _readonly(model.lowerPositionLimit)
@@ -166,8 +167,9 @@ class RobotModel:
         return (RobotModel, (self.name, self.urdf_path, self.ee_frame))
 
     def _check(self, x: np.ndarray, arg: str) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float64)
-        if x.shape != (self.nq,):
+        if type(x) is not np.ndarray or x.dtype is not _FLOAT64:
+            x = np.asarray(x, dtype=np.float64)
+        if x.shape != self._shape:
             raise ValueError(f"{arg} must have shape ({self.nq},), got shape {x.shape}")
         if not math.isfinite(x @ x) and not np.isfinite(x).all():  # the dot product is faster
             raise ValueError(f"{arg} must be finite, got {x}")

@@ -131,6 +131,7 @@ def test_irb140_cycle_safety_columns_against_pybullet(tmp_path, capsys):
         for s in p.getLinkStates(body, links, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid):
             com, frame, v, w = (np.array(s[i]) for i in (0, 4, 6, 7))
             speed = max(speed, np.linalg.norm(v + np.cross(w, frame - com)))
+        base.cell.sync()  # the human's bodies wait parked where the robot cannot reach them
         distance = base.world.min_distance(body, base.human.body_ids, 10.0)  # PyBullet's closest points
         below += distance < protective_separation(speed)
         contacts += sum(c[2] in base.human.regions for c in p.getContactPoints(bodyA=body, physicsClientId=cid))

@@ -132,6 +132,7 @@ def test_env_min_distance_against_pybullet(env_id):
     checked = 0
     for step in range(400):
         if step % 20 == 0:
+            env.cell.sync()  # bodies the robot cannot reach this step wait parked
             expected = env.world.min_distance(env.arm.body, bodies, 10.0)
             assert env.surface_distance == pytest.approx(expected, abs=1e-6), step
             assert info["min_distance"] == pytest.approx(min(expected, 1.0), abs=1e-6), step

@@ -594,3 +594,59 @@ def test_non_finite_poses_name_the_argument(world):
         human.set_pose([0.0] * 13 + [math.nan])
     with pytest.raises(ValueError, match="pose must be"):
         human.skeleton.keypoints(np.zeros(POSE_SIZE, dtype=bool))
+
+
+# ------------------------------------------------------------ bodies out of the robot's reach
+def _reaching_human_episode(steps=2500):
+    """IRB140Cycle-v0 under PD with a human reaching into the workspace (in and out of the
+    robot's reach, touching it): joint states and contact info of every step, and how many
+    steps the bodies waited parked."""
+    import gymnasium as gym
+
+    import dfgym  # noqa: F401
+    from dfgym.policies import make_policy
+
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="reach_into_workspace")
+    obs, _ = env.reset(seed=0)
+    policy = make_policy("pd", env)
+    rows, parked = [], 0
+    for _ in range(steps):
+        obs, _, _, _, info = env.step(policy.predict(obs)[0])
+        rows.append([*obs["q"], *obs["qd"], info["contact_force"], info["cost_collision"], info["min_distance"]])
+        parked += env.unwrapped.human._parked
+    env.close()
+    return np.array(rows), parked
+
+
+def test_parked_bodies_change_no_contact(monkeypatch):
+    """Bodies parked while the robot cannot reach them: the same trajectory and contacts, bit
+    for bit, as with every body placed every step (the contact reach made infinite)."""
+    from dfgym.envs import core
+
+    lazy, parked = _reaching_human_episode()
+    monkeypatch.setattr(core, "CONTACT_MARGIN", math.inf)
+    eager, never = _reaching_human_episode()
+    assert lazy[:, -2].sum() > 100 and parked > 500 and never == 0  # touching, and parked in between
+    np.testing.assert_array_equal(lazy, eager)
+
+
+def test_far_human_waits_parked():
+    """Out of the robot's reach the PyBullet bodies wait below the floor, the geometry stays
+    exact; sync() (and rendering) puts them back."""
+    import gymnasium as gym
+
+    import dfgym  # noqa: F401
+    from dfgym.sim.human import PARKED
+
+    env = gym.make("dfgym/IRB140Reach-v0", render_mode="rgb_array").unwrapped
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    assert env.surface_distance > env._contact_reach
+    human, cid = env.human, env.world.id
+    centres = 0.5 * (human.capsule_ends[:, 0] + human.capsule_ends[:, 1])
+    parked = [p.getBasePositionAndOrientation(b, physicsClientId=cid)[0] for b in human.body_ids]
+    np.testing.assert_allclose(parked, np.tile(PARKED, (len(parked), 1)))
+    env.render()
+    placed = [p.getBasePositionAndOrientation(b, physicsClientId=cid)[0] for b in human.body_ids]
+    np.testing.assert_allclose(placed, centres, atol=1e-12)
+    env.close()

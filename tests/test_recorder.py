@@ -157,6 +157,7 @@ def sweep(human_angle, human_radius, joint1_action, ramp_steps, steps):
             speeds.append(np.linalg.norm(v + np.cross(w, frame - com)))
         out["speed"].append(max(speeds))
         # separation without the env's cap
+        base.cell.sync()  # the human's bodies wait parked where the robot cannot reach them
         out["distance"].append(base.world.min_distance(body, base.human.body_ids, 10.0))  # PyBullet's closest points
         for c in p.getContactPoints(bodyA=body, physicsClientId=cid):
             if c[2] not in human:

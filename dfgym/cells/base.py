@@ -39,6 +39,13 @@ class Cell:
         and their velocities (m, 3)."""
         raise NotImplementedError
 
+    def set_contact_possible(self, possible: bool) -> None:
+        """Whether the robot can touch the cell's kinematic bodies in the next step (the env
+        tells after each reset and step); a cell may leave them out of the physics while not."""
+
+    def sync(self) -> None:
+        """Put every body where it is now, e.g. before rendering."""
+
     def capsules(self) -> tuple[np.ndarray, np.ndarray]:
         """The collision capsules ``min_distance`` is measured to, at the last :meth:`points`:
         ends (K, 2, 3) and radii (K,)."""

@@ -54,8 +54,16 @@ class HumanCell(Cell):
     def begin_episode(self, rng) -> None:
         self._script = make_script(self.human_script, rng, **self.human_params)
 
+    _contact_possible = True
+
     def points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        return self.human.update(*self._script(t))
+        return self.human.update(*self._script(t), place=self._contact_possible)
+
+    def set_contact_possible(self, possible: bool) -> None:
+        self._contact_possible = possible
+
+    def sync(self) -> None:
+        self.human.sync()
 
     def capsules(self) -> tuple[np.ndarray, np.ndarray]:
         return self.human.capsule_ends, self.human.capsule_radii

@@ -57,6 +57,13 @@ POINT_SPEED = 10.0
 """Bound (m/s) of the points' velocity components."""
 WRENCH_RANGE = np.array([1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0])
 """Range of the wrist force/torque sensor (N, N m): readings saturate there."""
+CONTACT_MARGIN = 0.05
+"""Distance (m) within which PyBullet may report a contact (its contact threshold, with room)."""
+CELL_SPEED_BOUND = 10.0
+"""Bound (m/s) of the speed of any surface of a cell's kinematic bodies (a walking human's
+hands stay below 3 m/s). With the robot's bound (reach times the summed joint-speed caps) it
+tells how near a contact can come in one control step: farther away a cell may leave its
+bodies out of the physics (:meth:`dfgym.cells.base.Cell.set_contact_possible`)."""
 
 
 def _ddf_bound(params: DangerFieldParams, segments: int, speed: float) -> float:
@@ -152,6 +159,8 @@ class DangerFieldEnv(gym.Env, EzPickle):
         if self._has_wrench:
             obs["wrench"] = spaces.Box(-WRENCH_RANGE, WRENCH_RANGE, dtype=np.float64)
         self._field_gradients = np.empty((m, n)), np.empty((m, n))
+        # farther than this from the cell's surfaces, the robot cannot touch them in one control step
+        self._contact_reach = CONTACT_MARGIN + (float(np.abs(qd_cap).sum()) * model.reach + CELL_SPEED_BOUND) * self.control_dt
         self.observation_space = spaces.Dict(obs)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
         self._action_shape = (n,)
@@ -261,9 +270,10 @@ class DangerFieldEnv(gym.Env, EzPickle):
 
     def _surface_distance(self, kin) -> float:
         """Smallest robot-to-cell surface distance (m), uncapped; also kept as
-        :attr:`surface_distance`."""
+        :attr:`surface_distance`. Tells the cell whether the next step can bring a contact."""
         ends, radii = self.cell.capsules()
         self.surface_distance = float(capsules_distance(kin.a, kin.b, self.robot_model.link_radii, ends, radii))
+        self.cell.set_contact_possible(self.render_mode == "human" or self.surface_distance < self._contact_reach)
         return self.surface_distance
 
     surface_distance: float
@@ -272,6 +282,7 @@ class DangerFieldEnv(gym.Env, EzPickle):
     def render(self):
         self._check_open()
         if self.render_mode == "rgb_array":
+            self.cell.sync()
             return self.world.render(**self.cell.camera)
         return None
 

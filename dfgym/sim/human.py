@@ -15,6 +15,12 @@ own pose changes nothing in PyBullet (same-seed rollouts hash the same with and 
 skip), and after the world restores a state every body is placed again.
 :attr:`Human.capsule_ends` and :attr:`Human.capsule_radii` give the same geometry for
 analytic distances.
+
+Where the robot cannot touch the human in the next step, ``update(..., place=False)`` keeps
+the geometry exact but parks the PyBullet bodies far below the floor (14 calls once, then
+none): a body left at an old pose could be touched where the human no longer is. The next
+placement (or :meth:`Human.sync`, e.g. before rendering) puts every body back. Trajectories
+and contacts stay the same bit for bit (tests/test_human.py).
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ from dfgym.sim.world import World
 
 __all__ = ["BODY_NAMES", "BODY_REGIONS", "Human", "POINT_NAMES"]
 
+PARKED = (0.0, 0.0, -100.0)
+"""Where the bodies wait (m) while the robot cannot touch them."""
 _SKIN = (0.87, 0.72, 0.60, 1.0)
 _SHIRT = (0.20, 0.35, 0.65, 1.0)
 _TROUSERS = (0.25, 0.25, 0.30, 1.0)
@@ -104,18 +112,26 @@ class Human:
         self._positions = np.full((len(ids), 3), np.nan)  # as PyBullet has them
         self._orientations = np.full((len(ids), 4), np.nan)
         self._moved = np.zeros(len(ids), dtype=np.bool_)
+        self._parked = False
         self._reset = pybullet.resetBasePositionAndOrientation
         self._world = world
         self._restores = world.restores
         self.set_pose(standing_pose() if pose is None else pose)
 
-    def update(self, pose: Sequence[float], pose_dot: Sequence[float]
+    def update(self, pose: Sequence[float], pose_dot: Sequence[float], place: bool = True
                ) -> tuple[np.ndarray, np.ndarray]:
         """Move every body to ``pose``; the (6, 3) positions and velocities of the POINT_NAMES
-        for the pose rate ``pose_dot`` (exact, complex step). One call per env step."""
+        for the pose rate ``pose_dot`` (exact, complex step). One call per env step.
+        ``place=False``: :attr:`capsule_ends` move, the PyBullet bodies are parked (module
+        docstring)."""
         motion = self.skeleton.motion(pose, pose_dot)
-        self._place(motion[0])
+        self._place(motion[0], place)
         return motion[0, N_KEYPOINTS:], motion[1, N_KEYPOINTS:]
+
+    def sync(self) -> None:
+        """Put parked bodies back at the last pose (e.g. before rendering)."""
+        if self._parked:
+            self._place(self._keypoints, True)
 
     def set_pose(self, pose: Sequence[float]) -> None:
         """Move every body to ``pose`` (POSE_NAMES layout)."""
@@ -130,15 +146,26 @@ class Human:
         """(6, 3) positions and (6, 3) velocities of the POINT_NAMES (exact, complex step)."""
         return self.skeleton.points_and_velocities(pose, pose_dot)
 
-    def _place(self, keypoints: np.ndarray) -> None:
+    def _place(self, keypoints: np.ndarray, place: bool = True) -> None:
         """Place the bodies for the keypoint positions (the first 19 rows of ``keypoints``):
         the PyBullet call only for those that moved since the last placement (all of them after
-        the world restored a state)."""
+        the world restored a state or the bodies were parked); or park them (``place`` False)."""
+        self._keypoints = keypoints
         if self._restores != self._world.restores:
             self._restores = self._world.restores
             self._positions[:] = np.nan
-        if not _place_capsules(keypoints, self._pairs, self._inverse_lengths, self.capsule_ends,
-                               self._positions, self._orientations, self._moved):
+            self._parked = False
+        count = _place_capsules(keypoints, self._pairs, self._inverse_lengths, self.capsule_ends,
+                                self._positions, self._orientations, self._moved)
+        if not place:
+            self._positions[:] = np.nan  # PyBullet does not have them: place all next time
+            if not self._parked:
+                for body in self.body_ids:
+                    self._reset(body, PARKED, (0.0, 0.0, 0.0, 1.0), self._world.id)
+                self._parked = True
+            return
+        self._parked = False
+        if not count:
             return
         reset, client = self._reset, self._world.id
         for body, moved, position, orientation in zip(self.body_ids, self._moved.tolist(),

@@ -8,6 +8,8 @@ goal, not swings through it; the passivity controller arrives at about 2 mm/s).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from dfgym.cells.posts import PostsCell
@@ -39,7 +41,9 @@ class ReachPoint(Task):
         return (*goal, 0.0)
 
     def status(self, kin, qd) -> tuple[float, bool]:
-        error = float(np.linalg.norm(kin.ee_position[:2] - self.goal))
+        offset = kin.ee_position[:2] - self.goal
+        error = math.sqrt(offset @ offset)
         if error >= SUCCESS_TOLERANCE:
             return error, False
-        return error, float(np.linalg.norm(kin.ee_jacobian[:2] @ qd)) < SUCCESS_SPEED
+        velocity = kin.ee_jacobian[:2] @ qd
+        return error, math.sqrt(velocity @ velocity) < SUCCESS_SPEED
