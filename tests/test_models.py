@@ -152,7 +152,7 @@ def test_kinematics_agrees_with_the_individual_methods(robot):
 def test_results_are_not_overwritten_by_later_calls(robot):
     q1, q2 = random_configurations(robot, seed=12, n=2)
     k = robot.kinematics(q1)
-    saved = {f: getattr(k, f).copy() for f in KinematicsResult.__dataclass_fields__}
+    saved = {f: getattr(k, f).copy() for f in KinematicsResult._fields}
     b = robot.mass_matrix(q1)
     b_saved = b.copy()
     robot.kinematics(q2)
@@ -161,6 +161,13 @@ def test_results_are_not_overwritten_by_later_calls(robot):
     for f, v in saved.items():
         np.testing.assert_array_equal(getattr(k, f), v)
     np.testing.assert_array_equal(b, b_saved)
+    # the same q again (bit for bit) returns the latest result; after another q, a new one
+    k2 = robot.kinematics(q2)
+    assert robot.kinematics(q2.copy()) is k2
+    again = robot.kinematics(q1)
+    assert again is not k
+    for f, v in saved.items():
+        np.testing.assert_array_equal(getattr(again, f), v)
 
 
 def test_two_models_share_no_state(robot):
