@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -84,8 +85,7 @@ class DangerFieldParams:
             object.__setattr__(self, name, real(name, getattr(self, name), low, strict))
 
 
-@dataclass(frozen=True)
-class DangerFieldResult:
+class DangerFieldResult(NamedTuple):
     """Cumulative danger field at m points (eq 3), with a leading batch axis if the input had one.
 
     ``sdf``, ``ddf``: (m,) static and kinetic field; ``grad_sdf``: (m, n) dSDF_j/dq;
