@@ -402,3 +402,41 @@ def test_franka_inequality_13_with_external_forces():
     print(f"Franka inequality (13): worst slack {slack:.3g} J (bound {SLACK_ERROR:g} J), largest rise of V {rise:.3g} J")
     assert slack <= SLACK_ERROR
     assert rise > 100 * SLACK_ERROR  # not vacuous: the force pumps energy in
+
+
+@pytest.mark.parametrize("eps", [0.1, 0.3, 0.5, 1.0])
+def test_cycle_held_steering_stays_passive_at_small_eps(eps):
+    """Section 6's cycle at eps 0.1-1.0 under the 4 ms discrete-time form (the steering term as a
+    rotation of qd): no contact with the human or the table, the balloon pressed softly, V of
+    eq 10 rising only where the contact does work, inequality (13) nearly holding. Applied as one
+    explicit step (the continuous-time law), eps 0.3 hits the table at 12.5 kN, V rising by 67 J
+    in a step; eps 0.1 at 5.1 kN."""
+    from dfgym.evaluation import _storage_function
+    from dfgym.recorder import EpisodeRecorder
+
+    env = gym.make("dfgym/IRB140Cycle-v0", eps=eps)
+    policy = PassivityController.from_env(env)
+    recorder = EpisodeRecorder(env, _storage_function(env))
+    obs, info = env.reset(seed=0)
+    recorder.reset(obs, info)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        recorder.step(obs, info, 0.0)
+        done = terminated or truncated
+    env.close()
+    record = recorder.record()
+    rise = np.diff(record.storage)
+    rise[record.new_goal[1:]] = -np.inf  # V is per goal
+    free = record.contact_force == 0.0
+    print(f"eps {eps}: {record.cycles} cycles, {record.goals_reached} goals, closest {record.human_distance.min():.3f} m, "
+          f"peak force {record.contact_force.max():.1f} N, largest V rise {rise.max():.4f} J "
+          f"({rise[free].max():.5f} J without contact), slack of (13) "
+          f"{passivity_slack(record.storage, record.power, record.dt, record.new_goal):.4f} J")
+    assert record.cycles == REPETITIONS
+    assert not record.collision.any()  # no human, no table
+    assert record.contact_force.max() < 100.0  # the balloon (measured 33-35 N)
+    assert record.human_distance.min() > 0.1  # measured 0.103-0.170 m
+    assert rise[free].max() < 0.01  # J: measured -4e-4 at eps >= 0.3, 8.5e-3 at 0.1 (the 40 rad/s^2 limit)
+    assert max_storage_increase(record.storage, record.new_goal) < 0.2  # contact onsets: 0.010-0.151 J
+    assert passivity_slack(record.storage, record.power, record.dt, record.new_goal) < 0.2  # 0.075-0.154 J

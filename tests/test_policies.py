@@ -1,5 +1,6 @@
 """dfgym.policies against independent computations of eq 9, eq 17-20 and eq 10-14."""
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -180,7 +181,8 @@ def pose_u(q, goal, k_p, k_o, zeta):
 def test_acceleration_command_is_eq20(seed):
     rng = np.random.default_rng(seed)
     obs = random_irb_state(rng)
-    policy = PassivityController.from_env(fake_env(IRB, "acceleration", eps=0.1, m=6, goal_size=7))
+    env = fake_env(IRB, "acceleration", eps=0.1, m=6, goal_size=7)
+    policy = PassivityController.from_env(env, control_dt=None)  # the continuous-time law
     q, qd, goal = obs["q"], obs["qd"], obs["goal"]
     gamma, k_p, k_o, zeta, k_d = 200.0, 0.5, 1.0, 0.1, 40.0  # section 6
     kin = IRB.kinematics(q)
@@ -214,6 +216,16 @@ def test_acceleration_command_is_eq20(seed):
     np.testing.assert_allclose(minus_grad_u, fd, rtol=1e-6, atol=1e-8)
     flipped = dict(obs, goal=np.r_[goal[:3], -goal[3:]])
     np.testing.assert_allclose(policy.command(flipped), got, rtol=1e-12, atol=1e-12)
+    # held over the env's 4 ms (from_env): the steering term as the rotation of qd through
+    # theta = dt |S| / |qd|, the dissipative terms whole unless they would overshoot
+    dt = env.contract.control_dt
+    steer, dissipation = -alpha * p_perp @ grad_sdf, -k_d * qd - beta * ddf_dqd
+    theta = min(dt * np.linalg.norm(steer) / np.linalg.norm(qd), np.pi / 2)
+    rotated = np.cos(theta) * qd + np.sin(theta) * np.linalg.norm(qd) * steer / np.linalg.norm(steer)
+    scale = min(1.0, -(qd @ dissipation) / (dt * dissipation @ dissipation))
+    held = expected - steer - dissipation + (rotated - qd) / dt + scale * dissipation
+    np.testing.assert_allclose(PassivityController.from_env(env).command(obs), held, rtol=1e-6,
+                               atol=1e-6 * np.abs(held).max())
 
 
 # -- structure of eq 9 ------------------------------------------------------------------------
@@ -225,16 +237,24 @@ def test_steering_term_does_no_work(robot, mode, goal_size):
     rng = np.random.default_rng(5)
     env = fake_env(robot, mode, m=6, goal_size=goal_size)
     for alpha in (5.0, FieldGain(0.5)):
-        steer = PassivityController.from_env(env, alpha=alpha, beta=0.0)
-        plain = PassivityController.from_env(env, alpha=0.0, beta=0.0)
+        steer = PassivityController.from_env(env, alpha=alpha, beta=0.0, control_dt=None)
+        plain = PassivityController.from_env(env, alpha=0.0, beta=0.0, control_dt=None)
+        held = PassivityController.from_env(env, alpha=alpha, beta=0.0)
+        held_plain = PassivityController.from_env(env, alpha=0.0, beta=0.0)
         for _ in range(10):
             obs = random_irb_state(rng) if robot is IRB else dict(
                 zip(("q", "qd", "goal", "points"), random_planar_state(rng, m=6)))
             if robot is PLANAR:
                 obs["points"] = np.c_[obs["points"], np.zeros(6)]
+            qd = obs["qd"]
             diff = steer.command(obs) - plain.command(obs)
             assert np.linalg.norm(diff) > 1e-6
-            assert abs(obs["qd"] @ diff) <= 1e-12 * np.linalg.norm(diff) * np.linalg.norm(obs["qd"])
+            assert abs(qd @ diff) <= 1e-12 * np.linalg.norm(diff) * np.linalg.norm(qd)
+            if mode == "acceleration":  # held over dt: |qd| kept exactly, not lengthened
+                dt = env.contract.control_dt
+                turned = qd + dt * (held.command(obs) - held_plain.command(obs))
+                assert np.linalg.norm(turned) == pytest.approx(np.linalg.norm(qd), rel=1e-12)
+                assert np.linalg.norm(qd + dt * diff) > np.linalg.norm(qd)  # what one explicit step does
 
 
 def test_storage_decreases_along_planar_closed_loop():
@@ -435,3 +455,50 @@ def test_non_unit_goal_quaternion_raises():
     obs["goal"][3:] *= 2.0
     with pytest.raises(ValueError, match="quaternion"):
         policy.command(obs)
+
+
+# -- held over a control period (acceleration arms) -------------------------------------------
+
+
+def test_held_steering_keeps_the_speed():
+    """The steering term as applied turns qd without lengthening it (one explicit step of S
+    adds dt^2 |S|^2 to |qd|^2), up to a quarter turn; small turns are the plain term."""
+    from dfgym.policies.passivity import _add_held
+
+    rng = np.random.default_rng(3)
+    dt, n = 0.004, 6
+    for _ in range(100):
+        qd, grad = rng.normal(size=n), rng.normal(size=n)
+        steer = -10.0 ** rng.uniform(-1, 5) * ((qd @ qd) * grad - (qd @ grad) * qd)  # -alpha P(qd) grad
+        out = np.zeros(n)
+        _add_held(qd, steer, np.zeros(n), dt, out)
+        after = qd + dt * out
+        assert np.linalg.norm(after) == pytest.approx(np.linalg.norm(qd), rel=1e-12)
+        turn = math.acos(np.clip(after @ qd / (qd @ qd), -1, 1))
+        assert turn == pytest.approx(min(dt * np.linalg.norm(steer) / np.linalg.norm(qd), math.pi / 2), rel=1e-6)
+        assert np.linalg.norm(qd + dt * steer) > np.linalg.norm(qd)
+        gentle = steer * 1e-4 * np.linalg.norm(qd) / (dt * np.linalg.norm(steer))  # a turn of 1e-4 rad
+        small = np.zeros(n)
+        _add_held(qd, gentle, np.zeros(n), dt, small)
+        np.testing.assert_allclose(small, gentle, rtol=0, atol=1e-4 * np.linalg.norm(gentle))
+
+
+def test_held_dissipation_cannot_overshoot():
+    """-K_D qd - beta dDF/dqd^T held over dt: whole where one step cannot take |qd| past its
+    minimum along it, else scaled onto that minimum; never lengthening qd."""
+    from dfgym.policies.passivity import _add_held
+
+    rng = np.random.default_rng(4)
+    dt, n = 0.004, 6
+    capped = 0
+    for _ in range(100):
+        qd = rng.normal(size=n)
+        a = rng.normal(size=(n, n))
+        dissipation = -(a @ a.T + np.eye(n)) @ qd * 10.0 ** rng.uniform(0, 4)
+        out = np.zeros(n)
+        _add_held(qd, np.zeros(n), dissipation, dt, out)
+        t_min = -(qd @ dissipation) / (dt * dissipation @ dissipation)  # |qd + t dt D| is least at t_min
+        np.testing.assert_allclose(out, min(1.0, t_min) * dissipation, rtol=1e-12)
+        assert np.linalg.norm(qd + dt * out) <= np.linalg.norm(qd)
+        capped += t_min < 1.0
+    assert 10 < capped < 90  # both cases

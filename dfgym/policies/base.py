@@ -56,6 +56,8 @@ class Policy:
 
     Parameters: ``gamma`` > 0, ``k_d`` (K_D: scalar, diagonal or SPD matrix), ``k_p``, ``k_o``,
     ``zeta`` > 0 (eq 18), ``danger_field_params`` (eq 1-2). Defaults depend on the robot.
+    ``control_dt`` (s): the period each command is held for (``from_env``: the env's), which
+    the passivity controller's discrete-time form needs; None gives the continuous-time laws.
     """
 
     name = "policy"
@@ -74,6 +76,7 @@ class Policy:
         k_p: float | None = None,
         k_o: float | None = None,
         zeta: float | None = None,
+        control_dt: float | None = None,
     ) -> None:
         if not isinstance(robot_model, RobotModel):
             raise ValueError(f"robot_model must be a RobotModel, got {type(robot_model).__name__}")
@@ -95,6 +98,8 @@ class Policy:
         self.k_p = positive("k_p", self.paper_default("k_p", k_p))
         self.k_o = positive("k_o", self.paper_default("k_o", k_o))
         self.zeta = positive("zeta", self.paper_default("zeta", zeta))
+        #: the period (s) the command is held for, or None: the continuous-time law
+        self.control_dt = None if control_dt is None else positive("control_dt", control_dt)
         # the observation keys this policy reads
         self._keys = ("q", "qd", "goal") + (("points",) if self.uses_points else ()) + (
             ("wrench",) if self.uses_wrench and control_mode == "acceleration" else ())
@@ -106,9 +111,10 @@ class Policy:
     @classmethod
     def from_env(cls, env, **params) -> Policy:
         """Build from ``env.unwrapped.contract``: its robot model, danger_field_params,
-        action_scale and control_mode."""
+        action_scale, control_mode and control_dt."""
         contract = env.unwrapped.contract
         params.setdefault("danger_field_params", contract.danger_field_params)
+        params.setdefault("control_dt", contract.control_dt)
         return cls(contract.robot_model, action_scale=contract.action_scale, control_mode=contract.control_mode,
                    **params)
 
@@ -189,9 +195,10 @@ class Policy:
     def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
         return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
 
-    def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray) -> np.ndarray:
-        """-grad(potential) - K_D qd, plus g(q) on torque arms or J^T h_ext on acceleration arms."""
-        out = minus_grad - self.k_d @ obs["qd"]
+    def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray, damping: bool = True) -> np.ndarray:
+        """-grad(potential) - K_D qd (unless not ``damping``), plus g(q) on torque arms or
+        J^T h_ext on acceleration arms."""
+        out = minus_grad - self.k_d @ obs["qd"] if damping else minus_grad.copy()
         if self.control_mode == "torque":
             out += self.robot.gravity(obs["q"])
         elif self.uses_wrench:

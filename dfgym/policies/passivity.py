@@ -24,6 +24,17 @@ class PassivityController(Policy):
 
     grad SDF and dDF/dqd are summed over the points. ``alpha`` and ``beta`` are floats >= 0 or
     :class:`FieldGain` (section 6: ``alpha = FieldGain(0.5)`` is 0.5 SDF, ``beta`` 0.5 DDF).
+
+    Discrete time, on acceleration arms (``control_dt`` given, as by ``from_env``): the env
+    integrates the reference over control_dt, qd <- qd + dt T. The steering term
+    S = -alpha P(qd) grad SDF^T is workless (qd^T S = 0), but one explicit step of it lengthens
+    qd (by dt^2 |S|^2 in |qd|^2), which next to the human grows into kN contacts at small eps;
+    it is applied as the rotation of qd through theta = dt |S| / |qd| (at most a quarter turn)
+    towards S, which keeps |qd|: S sin(theta)/(dt |S| / |qd|) - qd (1 - cos theta)/dt. The dissipative
+    terms D = -K_D qd - beta dDF/dqd^T (qd^T D <= 0, Theorem 3.1) are scaled down where one step
+    would take |qd| past its minimum along D (overshoot): by min(1, -qd^T D / (dt |D|^2)).
+    Torque arms keep the continuous-time law (PyBullet integrates the full dynamics there;
+    see the README's "Not done yet").
     """
 
     name = "passivity"
@@ -36,14 +47,18 @@ class PassivityController(Policy):
         self.beta = _gain("beta", self.paper_default("beta", beta))
 
     def _command(self, obs) -> np.ndarray:
-        q, qd, points = obs["q"], obs["qd"], obs["points"]
+        q, qd, points = obs["q"], _as_float_array("qd", obs["qd"]), obs["points"]
         kin = self.robot.kinematics(q)
-        out = self._base_command(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
+        out = self._base_command(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient, damping=False)
+        steer, dissipation = np.zeros(self.n), -(self.k_d @ qd)
         if len(points):
             p = self.danger_field_params
-            _subtract_safety_terms(p.eps, p.lambda1, p.lambda2, p.lambda3, kin.a, kin.b, kin.ja, kin.jb,
-                                   _as_float_array("qd", qd), _as_float_array("points", points),
-                                   *_factor(self.alpha), *_factor(self.beta), out)
+            _add_safety_terms(p.eps, p.lambda1, p.lambda2, p.lambda3, kin.a, kin.b, kin.ja, kin.jb, qd,
+                              _as_float_array("points", points), *_factor(self.alpha), *_factor(self.beta),
+                              steer, dissipation)
+        if self.control_dt is None or self.control_mode == "torque":
+            return out + steer + dissipation
+        _add_held(qd, steer, dissipation, self.control_dt, out)
         return out
 
 
@@ -53,12 +68,12 @@ def _factor(gain) -> tuple[float, bool]:
 
 
 @njit
-def _subtract_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
-                           alpha, alpha_per_sdf, beta, beta_per_ddf, out) -> None:
-    """out -= alpha P(qd) grad SDF^T + beta dDF/dqd^T (eq 9, eq 20), with P(qd) = |qd|^2 I - qd qd^T,
-    the danger field (eq 1-5) of the wire model (a, b, ja, jb) at ``points``, its gradients
-    summed over the points; alpha (beta) is multiplied by the total SDF (DDF) where
-    ``alpha_per_sdf`` (``beta_per_ddf``): section 6's alpha = 0.5 SDF, beta = 0.5 DDF."""
+def _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
+                      alpha, alpha_per_sdf, beta, beta_per_ddf, steer, dissipation) -> None:
+    """steer += -alpha P(qd) grad SDF^T, dissipation += -beta dDF/dqd^T (eq 9, eq 20), with
+    P(qd) = |qd|^2 I - qd qd^T, the danger field (eq 1-5) of the wire model (a, b, ja, jb) at
+    ``points``, its gradients summed over the points; alpha (beta) is multiplied by the total
+    SDF (DDF) where ``alpha_per_sdf`` (``beta_per_ddf``): section 6's alpha = 0.5 SDF, beta = 0.5 DDF."""
     m, n = points.shape[0], qd.shape[0]
     sdf, ddf, grad_sdf, ddf_dqd = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
     field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)
@@ -74,7 +89,32 @@ def _subtract_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
         qd2 += qd[i] * qd[i]
         qd_grad += qd[i] * grad[i]
     for i in range(n):
-        damping = 0.0
+        total = 0.0
         for j in range(m):
-            damping += ddf_dqd[j, i]
-        out[i] -= alpha * (qd2 * grad[i] - qd_grad * qd[i]) + beta * damping
+            total += ddf_dqd[j, i]
+        steer[i] -= alpha * (qd2 * grad[i] - qd_grad * qd[i])
+        dissipation[i] -= beta * total
+
+
+@njit
+def _add_held(qd, steer, dissipation, dt, out) -> None:
+    """out += the steering term as a rotation of qd and the dissipative terms capped against
+    overshoot, for an acceleration reference held over ``dt`` (class docstring)."""
+    n = qd.shape[0]
+    speed2, steer2, diss2, power = 0.0, 0.0, 0.0, 0.0  # |qd|^2, |S|^2, |D|^2, qd^T D
+    for i in range(n):
+        speed2 += qd[i] * qd[i]
+        steer2 += steer[i] * steer[i]
+        diss2 += dissipation[i] * dissipation[i]
+        power += qd[i] * dissipation[i]
+    if speed2 > 0.0 and steer2 > 0.0:
+        full = dt * np.sqrt(steer2 / speed2)  # the angle S asks for
+        theta = min(full, 0.5 * np.pi)
+        along, back = np.sin(theta) / full, (1.0 - np.cos(theta)) / dt
+        for i in range(n):
+            out[i] += along * steer[i] - back * qd[i]
+    scale = 1.0
+    if dt * diss2 > -power:
+        scale = max(-power, 0.0) / (dt * diss2)
+    for i in range(n):
+        out[i] += scale * dissipation[i]
