@@ -338,7 +338,7 @@ def test_cycle_slows_down_while_human_near(cycle_with_human, cycle_without_human
     assert min(run["duration"][3], run["duration"][5]) > 1.3 * max(free["duration"][3], free["duration"][5])
     # what the law does not guarantee, measured: no contact with the human in this run
     assert not run["collision"].any()
-    assert run["distance"].min() > 0.05  # measured 0.111 m
+    assert run["distance"].min() > 0.05  # measured 0.103 m
 
 
 @pytest.mark.parametrize("which", ["cycle_with_human", "cycle_without_human"])
