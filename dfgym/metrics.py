@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -250,6 +250,8 @@ class EpisodeRecord:
     this state; False at the reset state). Human envs also give
     human_distance and robot_speed per step and one entry per human contact point in
     contact_steps, contact_regions, contact_speeds; m_r is the robot's effective mass.
+    contact_force_by_kind: per step (k,), the summed normal force of the contacts with each kind
+    of the cell's bodies (``human``, ``balloon``, ``environment``: those the cell has).
     cycles and goals_reached are the cycle task's counters (None on other tasks).
     """
 
@@ -271,13 +273,15 @@ class EpisodeRecord:
     contact_regions: tuple[str, ...] = ()
     contact_speeds: np.ndarray | None = None
     m_r: float | None = None
+    contact_force_by_kind: dict[str, np.ndarray] = field(default_factory=dict)
     cycles: int | None = None
     goals_reached: int | None = None
 
 
 METRIC_NAMES = (
     "steps", "success", "time_to_goal", "cycles", "goals_reached", "final_error", "path_length",
-    "min_distance", "collision_steps", "peak_contact_force", "peak_danger_field",
+    "min_distance", "collision_steps", "peak_contact_force", "peak_force_human", "peak_force_balloon",
+    "peak_force_environment", "peak_danger_field",
     "danger_field_integral", "pfl_violation_steps", "pfl_head_contacts", "pfl_worst_ratio",
     "ssm_time_below", "max_storage_increase", "passivity_slack",
 )
@@ -305,6 +309,8 @@ def episode_metrics(record: EpisodeRecord, separation: SeparationParams = Separa
         "min_distance": min_distance(record.min_distance),
         "collision_steps": float(collision_steps(record.collision)),
         "peak_contact_force": peak(record.contact_force),
+        **{f"peak_force_{kind}": peak(record.contact_force_by_kind[kind]) if kind in record.contact_force_by_kind
+           else nan for kind in ("human", "balloon", "environment")},
         "peak_danger_field": peak(record.danger_field),
         "danger_field_integral": time_integral(record.danger_field, dt),
         "pfl_violation_steps": float(pfl.violation_steps) if human else nan,

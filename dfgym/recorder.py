@@ -56,6 +56,8 @@ class EpisodeRecorder:
         self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds")}
         self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "new_goal", "human_distance", "robot_speed")}
         self._contacts: list[tuple[int, str, float]] = []
+        self._kinds = [key for key in info if key.startswith("contact_force_")]
+        self._forces: dict[str, list] = {key: [] for key in self._kinds}
         self._goal = np.array(obs["goal"])
         if self._human is not None:
             self._previous = self._near_state()
@@ -69,6 +71,8 @@ class EpisodeRecorder:
         s["contact_force"].append(float(info["contact_force"]))
         s["danger_field"].append(float(info["danger_field"]))
         s["compute_seconds"].append(compute_seconds)
+        for key in self._kinds:
+            self._forces[key].append(float(info[key]))
         if self._human is not None:
             current = self._near_state()
             if current is not None:
@@ -96,6 +100,8 @@ class EpisodeRecorder:
             contact_regions=tuple(c[1] for c in contacts),
             contact_speeds=np.array([c[2] for c in contacts], dtype=np.float64) if human else None,
             m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD) if human else None,
+            contact_force_by_kind={key.removeprefix("contact_force_"): np.array(v, dtype=np.float64)
+                                   for key, v in self._forces.items()},
             cycles=self._info.get("cycles"),
             goals_reached=self._info.get("goals_reached"),
         )

@@ -261,7 +261,7 @@ def cycle_rollout(**kwargs) -> dict:
     model = base.robot_model
     policy = PassivityController.from_env(env)
     rows = {k: [] for k in ("t", "leg", "q", "qd", "x", "speed", "df", "force", "wrench", "error",
-                            "distance", "collision", "torso")}
+                            "distance", "collision", "balloon", "unwanted", "torso")}
     terminated = truncated = False
     while not (terminated or truncated):
         leg = base.task.leg
@@ -273,6 +273,8 @@ def cycle_rollout(**kwargs) -> dict:
                            ("df", info["danger_field"]), ("force", info["contact_force"]),
                            ("wrench", obs["wrench"]), ("error", info["task_error"]),
                            ("distance", info["min_distance"]), ("collision", info["cost_collision"]),
+                           ("balloon", info["contact_force_balloon"]),
+                           ("unwanted", info["contact_force_human"] + info["contact_force_environment"]),
                            ("torso", np.hypot(*obs["points"][4, :2]))):
             rows[key].append(value)
     run = {k: np.array(v) for k, v in rows.items()}
@@ -307,11 +309,16 @@ def _balloon_legs_timed_out(run) -> None:
     assert run["goals_reached"] == 2 * REPETITIONS - 2
 
 
+def _touches_the_balloon_only(run):
+    """Contacts (collision steps) with the balloon, no force from the human, table or pedestal."""
+    assert run["collision"].any() and run["balloon"].any() and not run["unwanted"].any()
+
+
 def test_cycle_completes_with_human_absent(cycle_without_human):
     run = cycle_without_human
     assert run["success"] and run["cycles"] == REPETITIONS
     _balloon_legs_timed_out(run)
-    assert not run["collision"].any()
+    _touches_the_balloon_only(run)
     # legs without contact take 2.6-3.8 s (measured); the whole cycle well within the time limit
     assert run["t"][-1] < 40.0
 
@@ -336,8 +343,8 @@ def test_cycle_slows_down_while_human_near(cycle_with_human, cycle_without_human
     assert max(speed[3], speed[5]) < 0.85 * min(speed[1], speed[7])  # measured 0.49-0.51 vs 0.67-0.69
     assert max(speed[3] / free["joint_speed"][3], speed[5] / free["joint_speed"][5]) < 0.9
     assert min(run["duration"][3], run["duration"][5]) > 1.3 * max(free["duration"][3], free["duration"][5])
-    # what the law does not guarantee, measured: no contact with the human in this run
-    assert not run["collision"].any()
+    # what the law does not guarantee, measured: no contact with the human (or the table) in this run
+    _touches_the_balloon_only(run)
     assert run["distance"].min() > 0.05  # measured 0.103 m
 
 
@@ -434,7 +441,9 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
           f"({rise[free].max():.5f} J without contact), slack of (13) "
           f"{passivity_slack(record.storage, record.power, record.dt, record.new_goal):.4f} J")
     assert record.cycles == REPETITIONS
-    assert not record.collision.any()  # no human, no table
+    by_kind = record.contact_force_by_kind
+    assert not by_kind["human"].any() and not by_kind["environment"].any()  # no human, no table or pedestal
+    assert record.collision.any() and by_kind["balloon"].any()  # the balloon, pressed
     assert record.contact_force.max() < 100.0  # the balloon (measured 33-35 N)
     assert record.human_distance.min() > 0.1  # measured 0.103-0.170 m
     assert rise[free].max() < 0.01  # J: measured -4e-4 at eps >= 0.3, 8.5e-3 at 0.1 (the 40 rad/s^2 limit)

@@ -127,7 +127,8 @@ def test_env_min_distance_against_pybullet(env_id):
     env = gym.make(env_id).unwrapped
     _, info = env.reset(seed=1)
     env.action_space.seed(1)
-    bodies = [b for b in env.cell.collision_bodies if b != getattr(env.cell, "table", None)]
+    # what min_distance measures to: the posts, or the human's bodies
+    bodies = [b for b, kind in env.cell.contact_kinds.items() if kind == "human"] or list(env.cell.contact_kinds)
     cid = env.world.id
     checked = 0
     for step in range(400):

@@ -213,3 +213,26 @@ def test_same_seed_same_trajectory_across_processes(env_id):
     with multiprocessing.get_context("spawn").Pool(1) as pool:
         remote = pool.starmap(trajectory_digest, [(env_id, seed) for seed in (0, 1)])
     assert remote == [trajectory_digest(env_id, seed) for seed in (0, 1)]
+
+
+@pytest.mark.parametrize("env_id", ["dfgym/IRB140Reach-v0", "dfgym/FrankaReach-v1"])
+def test_every_contact_counts_as_a_collision(env_id):
+    """A link that is not standing in the pedestal collides with it: cost_collision, and its
+    force goes to contact_force_environment (with the human's and the balloon's reported apart)."""
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    arm, world, pedestal = env.arm, env.world, env.cell.pedestal
+    rng = np.random.default_rng(0)
+    model = env.robot_model
+    for _ in range(2000):  # a configuration with a link well into the pedestal, not link 1
+        q = rng.uniform(model.q_lower, model.q_upper)
+        arm.reset(q, np.zeros(model.nq))
+        if min(world.link_distance(arm.body, link, pedestal) for link in arm.links[3:]) < -0.02:
+            break
+    else:
+        pytest.fail("no configuration reaches into the pedestal")
+    _, _, _, _, info = env.step(np.zeros(model.nq))
+    assert info["cost_collision"] == 1.0
+    assert info["contact_force_environment"] > 0.0 and info["contact_force_human"] == 0.0
+    assert info["contact_force"] == pytest.approx(sum(info[f"contact_force_{k}"] for k in ("human", "balloon", "environment")))
+    env.close()

@@ -11,13 +11,20 @@ if TYPE_CHECKING:
     from dfgym.sim.world import World
 
 
+CONTACT_KINDS = ("human", "balloon", "environment")
+"""What the robot can touch: a human body, the soft balloon of section 6, or anything else of
+the cell (posts, table, pedestal)."""
+
+
 class Cell:
     """Bodies around the robot, the danger-field points among them and their collision capsules.
 
     An env calls :meth:`build` once (after the robot is loaded), then per episode
     :meth:`begin_episode` (before the task's) and per physics step :meth:`points`.
-    Subclasses set ``n_points`` and ``camera`` and append the bodies whose contact with the
-    robot counts as a collision to ``collision_bodies``.
+    Subclasses set ``n_points`` and ``camera`` and, in :meth:`build`, ``contact_kinds``: every
+    body they create that the robot can touch, by kind (:data:`CONTACT_KINDS`). Any contact of
+    the robot with another body is a collision (``info["cost_collision"]``); its force is
+    reported per kind.
     """
 
     n_points: int
@@ -26,6 +33,8 @@ class Cell:
     """Keyword arguments of :meth:`dfgym.sim.world.World.render` that frame the cell."""
     human = None
     """The cell's :class:`dfgym.sim.human.Human`, or None."""
+    contact_kinds: dict[int, str]
+    """Body id -> one of :data:`CONTACT_KINDS`, for every body of the cell with a collision shape."""
 
     def build(self, world: World, arm: SimArm) -> None:
         """Create the cell's bodies in ``world``."""

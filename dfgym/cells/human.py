@@ -44,12 +44,14 @@ class HumanCell(Cell):
         self._world = world
         self.table = world.create_box(rgba=(0.55, 0.45, 0.35, 1.0), **layout.table)
         self.pedestal = world.create_box(rgba=(0.3, 0.3, 0.3, 1.0), **layout.pedestal)
-        for link in arm.links:  # link1's capsule reaches into the pedestal it stands on
-            world.disable_collision(arm.body, link, self.pedestal)
+        for link in arm.links:  # the links that stand in the pedestal (the base, link 1's capsule)
+            if world.link_distance(arm.body, link, self.pedestal) < 0.0:
+                world.disable_collision(arm.body, link, self.pedestal)
         self.human = Human(world, floor_z=layout.floor_z)
-        self.collision_bodies = [self.table, *self.human.body_ids]
         self.balloon = world.create_sphere(layout.balloon_radius, _AWAY, rgba=(0.9, 0.1, 0.1, 0.8))
         world.set_contact_dynamics(self.balloon, layout.balloon_stiffness, layout.balloon_damping)
+        self.contact_kinds = {self.table: "environment", self.pedestal: "environment", self.balloon: "balloon",
+                              **dict.fromkeys(self.human.body_ids, "human")}
 
     def begin_episode(self, rng) -> None:
         self._script = make_script(self.human_script, rng, **self.human_params)

@@ -48,10 +48,11 @@ class PostsCell(Cell):
             raise ValueError(f"the posts cell's scenario is for a {len(self.scenario.start_q)}-joint arm, robot "
                              f"{arm.model.name!r} has {arm.model.nq}")
         self._world = world
-        self.collision_bodies = [
+        self.posts = [
             world.create_capsule(radius, OBSTACLE_HEIGHT, position=(x, y, 0.0), rgba=(0.8, 0.3, 0.2, 1.0))
             for x, y, radius in self.scenario.obstacles
         ]
+        self.contact_kinds = dict.fromkeys(self.posts, "environment")
         world.create_marker(2.5, (0.0, 0.0, -2.6), rgba=(0.85, 0.85, 0.85, 1.0))  # ground, visual only
 
     def begin_episode(self, rng) -> None:
@@ -70,7 +71,7 @@ class PostsCell(Cell):
         angle = self._frequency * t + self._phase
         points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
         velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
-        for body, point in zip(self.collision_bodies, points):
+        for body, point in zip(self.posts, points):
             self._world.move(body, point)
         self._place(points)
         return points, velocities

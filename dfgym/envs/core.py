@@ -14,11 +14,15 @@ robot at each point (eq 1-3); and ``wrench`` (6,) where the robot has a wrist se
 
 Info: ``danger_field``, the total DF = sum_j (SDF_j + DDF_j); ``cost``, the danger-field cost
 ``control_dt * danger_field`` (>= 0; an episode's cost is the time integral of DF);
-``cost_collision``, 1 while the robot touches an obstacle, a human or the table; ``min_distance``,
+``cost_collision``, 1 while the robot touches anything but itself (posts, table, pedestal,
+balloon, human); ``min_distance``,
 the smallest robot-surface to obstacle/human-surface distance (negative when penetrating,
 capped at ``DISTANCE_CAP``), in closed form from the collision capsules (:mod:`dfgym.distances`:
 the robot's links are capsules on its wire-model segments, of radii ``robot_model.link_radii``);
-``contact_force``, the summed normal force of all contacts on the robot (N); ``is_success``;
+``contact_force``, the summed normal force of all contacts on the robot (N), and
+``contact_force_<kind>`` that of the contacts with each kind of the cell's bodies
+(:data:`dfgym.cells.base.CONTACT_KINDS`: ``environment``, and ``human``, ``balloon`` where the
+cell has them); ``is_success``;
 ``task_error``; ``action_clipped``, how many action entries were outside [-1, 1] and clipped;
 and the task's own entries (the cycle's ``cycles`` and ``goals_reached``).
 
@@ -38,6 +42,7 @@ from gymnasium.utils import EzPickle
 
 from dfgym._jit import njit
 from dfgym.cells import CELLS, make_cell
+from dfgym.cells.base import CONTACT_KINDS
 from dfgym.danger_field import DangerFieldParams, field_into, field_of
 from dfgym.distances import capsules_distance
 from dfgym.envs.contract import EnvContract
@@ -131,7 +136,8 @@ class DangerFieldEnv(gym.Env, EzPickle):
         self.arm = SimArm(self._cid, model, "torque" if self.control_mode == "torque" else "position",
                           spec.position_gain, spec.velocity_gain, spec.sensor_link)
         self.cell.build(self.world, self.arm)
-        self._collision_bodies = list(self.cell.collision_bodies)  # contact with these counts as a collision
+        self._contact_kinds = dict(self.cell.contact_kinds)
+        self._kinds = tuple(k for k in CONTACT_KINDS if k in self._contact_kinds.values())  # the cell's kinds
         self.task.build(self.world, model, self.cell)
         self._initial_state = self.world.save_state()
         self.human = self.cell.human
@@ -248,13 +254,14 @@ class DangerFieldEnv(gym.Env, EzPickle):
         if self._has_wrench:
             obs["wrench"] = self.arm.wrench(contacts, WRENCH_RANGE)
         total = sum(sdf.tolist()) + sum(ddf.tolist())
-        contact_force, touching = self._contacts(contacts)
+        forces = self._contact_forces(contacts)
         info = {
             "cost": self.control_dt * total,
-            "cost_collision": float(touching),
+            "cost_collision": float(bool(contacts) and any(c[2] != self.arm.body for c in contacts)),
             "danger_field": total,
             "min_distance": min(self._surface_distance(kin), DISTANCE_CAP),
-            "contact_force": contact_force,
+            "contact_force": sum(forces.values()),
+            **{f"contact_force_{kind}": force for kind, force in forces.items()},
             "is_success": bool(success),
             "task_error": error,
             "action_clipped": clipped,
@@ -262,11 +269,13 @@ class DangerFieldEnv(gym.Env, EzPickle):
         }
         return obs, info
 
-    def _contacts(self, contacts) -> tuple[float, bool]:
-        """Summed normal force on the robot and whether it touches a collision body."""
-        force = sum(c[9] for c in contacts if c[2] != self.arm.body)
-        touching = any(c[2] in self._collision_bodies for c in contacts)
-        return float(force), touching
+    def _contact_forces(self, contacts) -> dict[str, float]:
+        """Summed normal force (N) of the contacts on the robot with each kind of the cell's bodies."""
+        forces = dict.fromkeys(self._kinds, 0.0)
+        for c in contacts:
+            if c[2] != self.arm.body:
+                forces[self._contact_kinds.get(c[2], "environment")] += c[9]
+        return forces
 
     def _surface_distance(self, kin) -> float:
         """Smallest robot-to-cell surface distance (m), uncapped; also kept as

@@ -252,6 +252,12 @@ class World:
                 best = min(best, point[8])
         return best
 
+    def link_distance(self, body: int, link: int, other: int, max_distance: float = 1.0) -> float:
+        """Smallest surface distance (m) from ``link`` of ``body`` (-1: its base) to body
+        ``other`` (negative when they penetrate; ``max_distance`` when nothing is closer)."""
+        points = self.client.getClosestPoints(bodyA=body, bodyB=other, distance=max_distance, linkIndexA=link)
+        return min((point[8] for point in points), default=max_distance)
+
     def contact_force(self, body_a: int, body_b: int = -1) -> ContactForce:
         """Normal forces between body A and body B (any body if -1) at the last step."""
         points = self.client.getContactPoints(bodyA=body_a, bodyB=body_b)
