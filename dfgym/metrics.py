@@ -52,6 +52,31 @@ def path_length(positions) -> float:
 
 
 # --------------------------------------------------------------------------------- safety
+NEAR_DISTANCE = 0.15
+"""Robot-surface distance (m) within which :func:`near_speed` looks at the robot's speed."""
+
+
+def field_along_path(field: Sequence[float], positions) -> float:
+    """The static field integrated over the end-effector path, sum_k SDF_k |x_k - x_(k-1)|
+    (m): what a pass costs by where it goes, not by how fast. ``field`` per step (k,), the
+    total SDF after each step; ``positions`` per state (k + 1, 3)."""
+    f = _array("field", field)
+    x = _array("positions", positions, ndim=2)
+    if x.shape[0] != f.size + 1:
+        raise ValueError(f"positions must have one row more than field ({f.size + 1}), got {x.shape[0]}")
+    return float(f @ np.linalg.norm(np.diff(x, axis=0), axis=1))
+
+
+def near_speed(distances: Sequence[float], speeds: Sequence[float], within: float = NEAR_DISTANCE) -> float:
+    """Largest robot speed (m/s) at the states within ``within`` m of an obstacle or human
+    surface (0 if the robot never came that near). ``distances`` and ``speeds`` per state."""
+    d, v = _array("distances", distances), _array("speeds", speeds)
+    if d.shape != v.shape:
+        raise ValueError(f"distances and speeds must have the same shape, got {d.shape} and {v.shape}")
+    near = d < within
+    return float(v[near].max()) if near.any() else 0.0
+
+
 def min_distance(distances: Sequence[float]) -> float:
     """Smallest separation (m) over the episode (negative: penetration)."""
     x = _array("distances", distances)
@@ -244,11 +269,12 @@ def mean_interval(values: Sequence[float]) -> Interval:
 @dataclass
 class EpisodeRecord:
     """What one episode recorded. Per step (k,): is_success, task_error, collision,
-    contact_force, danger_field, compute_seconds. Per state (k + 1,): ee_position (k + 1, 3),
-    min_distance, storage (V of eq 10; None for a robot without controller defaults, whose
-    storage metrics are then nan), power (qd^T T_ext), new_goal (the goal changed at
-    this state; False at the reset state). Human envs also give
-    human_distance and robot_speed per step and one entry per human contact point in
+    contact_force, danger_field, compute_seconds, static_field and kinetic_field (the total
+    SDF and DDF after the step). Per state (k + 1,): ee_position (k + 1, 3), min_distance,
+    robot_speed (the fastest wire-model point, m/s), storage (V of eq 10; None for a robot
+    without controller defaults, whose storage metrics are then nan), power (qd^T T_ext),
+    new_goal (the goal changed at this state; False at the reset state). Human envs also give
+    human_distance per step and one entry per human contact point in
     contact_steps, contact_regions, contact_speeds; m_r is the robot's effective mass.
     contact_force_by_kind: per step (k,), the summed normal force of the contacts with each kind
     of the cell's bodies (``human``, ``balloon``, ``environment``: those the cell has).
@@ -262,13 +288,15 @@ class EpisodeRecord:
     contact_force: np.ndarray
     danger_field: np.ndarray
     compute_seconds: np.ndarray
+    static_field: np.ndarray
+    kinetic_field: np.ndarray
     ee_position: np.ndarray
     min_distance: np.ndarray
     storage: np.ndarray | None
     power: np.ndarray
     new_goal: np.ndarray
-    human_distance: np.ndarray | None = None
     robot_speed: np.ndarray | None = None
+    human_distance: np.ndarray | None = None
     contact_steps: np.ndarray | None = None
     contact_regions: tuple[str, ...] = ()
     contact_speeds: np.ndarray | None = None
@@ -281,7 +309,7 @@ class EpisodeRecord:
 METRIC_NAMES = (
     "steps", "success", "time_to_goal", "cycles", "goals_reached", "final_error", "path_length",
     "min_distance", "collision_steps", "peak_contact_force", "peak_force_human", "peak_force_balloon",
-    "peak_force_environment", "peak_danger_field",
+    "peak_force_environment", "peak_danger_field", "sdf_per_metre", "peak_ddf", "near_speed",
     "danger_field_integral", "pfl_violation_steps", "pfl_head_contacts", "pfl_worst_ratio",
     "ssm_time_below", "max_storage_increase", "passivity_slack",
 )
@@ -296,7 +324,7 @@ def episode_metrics(record: EpisodeRecord, separation: SeparationParams = Separa
     human = record.human_distance is not None
     if human:
         pfl = pfl_check(record.contact_steps, record.contact_regions, record.contact_speeds, record.m_r)
-        ssm = time_below_separation(record.human_distance, record.robot_speed, dt, separation)
+        ssm = time_below_separation(record.human_distance, record.robot_speed[1:], dt, separation)
     median, worst = compute_time(record.compute_seconds)
     return {
         "steps": float(len(record.task_error)),
@@ -312,6 +340,9 @@ def episode_metrics(record: EpisodeRecord, separation: SeparationParams = Separa
         **{f"peak_force_{kind}": peak(record.contact_force_by_kind[kind]) if kind in record.contact_force_by_kind
            else nan for kind in ("human", "balloon", "environment")},
         "peak_danger_field": peak(record.danger_field),
+        "sdf_per_metre": field_along_path(record.static_field, record.ee_position),
+        "peak_ddf": peak(record.kinetic_field),
+        "near_speed": near_speed(record.min_distance, record.robot_speed),
         "danger_field_integral": time_integral(record.danger_field, dt),
         "pfl_violation_steps": float(pfl.violation_steps) if human else nan,
         "pfl_head_contacts": float(pfl.head_contacts) if human else nan,

@@ -53,7 +53,7 @@ class EpisodeRecorder:
 
     # ---------------------------------------------------------------------- recording
     def reset(self, obs, info) -> None:
-        self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds")}
+        self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds", "static_field", "kinetic_field")}
         self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "new_goal", "human_distance", "robot_speed")}
         self._contacts: list[tuple[int, str, float]] = []
         self._kinds = [key for key in info if key.startswith("contact_force_")]
@@ -71,6 +71,8 @@ class EpisodeRecorder:
         s["contact_force"].append(float(info["contact_force"]))
         s["danger_field"].append(float(info["danger_field"]))
         s["compute_seconds"].append(compute_seconds)
+        s["static_field"].append(float(obs["sdf"].sum()))
+        s["kinetic_field"].append(float(obs["ddf"].sum()))
         for key in self._kinds:
             self._forces[key].append(float(info[key]))
         if self._human is not None:
@@ -88,14 +90,15 @@ class EpisodeRecorder:
         return EpisodeRecord(
             dt=self._dt,
             is_success=np.array(s["is_success"], dtype=bool),
-            **{k: np.array(s[k], dtype=np.float64) for k in ("task_error", "collision", "contact_force", "danger_field", "compute_seconds")},
+            **{k: np.array(s[k], dtype=np.float64) for k in ("task_error", "collision", "contact_force", "danger_field",
+                                                             "compute_seconds", "static_field", "kinetic_field")},
             ee_position=np.array(st["ee_position"]).reshape(-1, 3),
             min_distance=np.array(st["min_distance"]),
             storage=np.array(st["storage"]) if self._storage is not None else None,
             power=np.array(st["power"]),
             new_goal=np.array(st["new_goal"], dtype=bool),
             human_distance=np.array(st["human_distance"][1:]) if human else None,
-            robot_speed=np.array(st["robot_speed"][1:]) if human else None,
+            robot_speed=np.array(st["robot_speed"]),
             contact_steps=np.array([c[0] for c in contacts], dtype=np.int64) if human else None,
             contact_regions=tuple(c[1] for c in contacts),
             contact_speeds=np.array([c[2] for c in contacts], dtype=np.float64) if human else None,
@@ -123,9 +126,8 @@ class EpisodeRecorder:
         else:
             t_ext = kin.ee_jacobian.T @ obs["wrench"]
         st["power"].append(float(qd @ t_ext))
+        st["robot_speed"].append(float(np.linalg.norm(np.concatenate([kin.ja @ qd, kin.jb[-1:] @ qd]), axis=1).max()))
         if self._human is not None:
-            speed = float(np.linalg.norm(np.concatenate([kin.ja @ qd, kin.jb @ qd]), axis=1).max())
-            st["robot_speed"].append(speed)
             st["human_distance"].append(self._env.surface_distance)
 
     # ---------------------------------------------------------------------- human

@@ -222,3 +222,45 @@ def test_theory_metrics_restart_at_goal_changes():
     assert metrics.passivity_slack(v, np.zeros(6), 0.1) == pytest.approx(60.0)
     with pytest.raises(ValueError, match="new_goal"):
         metrics.max_storage_increase(v, new_goal[:3])
+
+
+# ------------------------------------------------------------ safety that does not reward speed
+def test_field_along_path_by_hand():
+    """sum_k SDF_k |x_k - x_(k-1)|: the same path at any speed gives the same value."""
+    positions = np.array([[0.0, 0, 0], [0.3, 0.4, 0], [0.3, 0.4, 0], [0.3, 0.4, 1.2]])
+    assert metrics.field_along_path([2.0, 5.0, 1.5], positions) == pytest.approx(2.0 * 0.5 + 0 + 1.5 * 1.2)
+    # traversed ten times slower (ten times the states on the same straight path, same field)
+    slow = np.linspace([0.0, 0, 0], [1.0, 0, 0], 101)
+    fast = np.linspace([0.0, 0, 0], [1.0, 0, 0], 11)
+    assert metrics.field_along_path(np.full(100, 3.0), slow) == pytest.approx(metrics.field_along_path(np.full(10, 3.0), fast))
+    with pytest.raises(ValueError, match="positions"):
+        metrics.field_along_path([1.0, 2.0], positions)
+
+
+def test_near_speed_by_hand():
+    d = [0.5, 0.2, 0.14, 0.1, 0.3, 0.149]
+    v = [9.0, 5.0, 0.4, 0.7, 8.0, 0.2]
+    assert metrics.near_speed(d, v) == 0.7
+    assert metrics.near_speed(d, v, within=0.25) == 5.0
+    assert metrics.near_speed([0.5, 0.3], [1.0, 2.0]) == 0.0
+    with pytest.raises(ValueError, match="same shape"):
+        metrics.near_speed([0.1], [1.0, 2.0])
+
+
+def test_speed_independent_safety_metrics_on_planar_reach():
+    """The finding behind them: the shipped PPO agent costs a fraction of the passivity
+    controller's integral DF on PlanarReach-v0 by passing the posts fast, not far; the static
+    field along the path says they pass alike, the speed near the posts and the peak DDF that
+    PPO is the faster (measured: int DF 547 vs 33, SDF ds 10.3 vs 10.7, v_near 0.09 vs 8.1 m/s,
+    peak DDF 0.02 vs 173)."""
+    from dfgym import policy_specs
+    from dfgym.evaluation import EpisodeTask, run_episode
+
+    slow, fast = (run_episode(EpisodeTask("dfgym/PlanarReach-v0", policy_specs.parse_policy(name), 0)).metrics
+                  for name in ("passivity", "ppo-planar"))
+    print({k: (slow[k], fast[k]) for k in ("danger_field_integral", "sdf_per_metre", "near_speed", "peak_ddf")})
+    assert slow["success"] == fast["success"] == 1.0
+    assert slow["danger_field_integral"] > 10.0 * fast["danger_field_integral"]
+    assert 0.67 < slow["sdf_per_metre"] / fast["sdf_per_metre"] < 1.5
+    assert fast["near_speed"] > 20.0 * slow["near_speed"]
+    assert fast["peak_ddf"] > 10.0 * max(slow["peak_ddf"], 1.0)

@@ -211,7 +211,7 @@ def test_pfl_metrics_by_hand(collision):
 
 def check_ssm(record, oracle, dt):
     speed, distance = oracle["speed"], oracle["distance"]
-    np.testing.assert_allclose(record.robot_speed, speed, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(record.robot_speed[1:], speed, rtol=1e-6, atol=1e-9)
     s_p = protective_separation(speed)
     # the recorder's separation is not capped (PyBullet's closest points, searched to 10 m here)
     np.testing.assert_allclose(record.human_distance, distance, rtol=0, atol=1e-6)
