@@ -449,19 +449,3 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     assert rise[free].max() < 0.01  # J: measured -4e-4 at eps >= 0.3, 8.5e-3 at 0.1 (the 40 rad/s^2 limit)
     assert max_storage_increase(record.storage, record.new_goal) < 0.2  # contact onsets: 0.010-0.151 J
     assert passivity_slack(record.storage, record.power, record.dt, record.new_goal) < 0.2  # 0.075-0.154 J
-
-
-@pytest.mark.parametrize("env_id", ["dfgym/IRB140Cycle-v0", "dfgym/FrankaCycle-v1"])
-def test_firas_acts_in_the_human_cell(env_id):
-    """FIRAS with its influence threshold (rho_0 = 0.3 m, k_rep = 1) keeps farther from the
-    working human than PD, by more than 2 cm, touching neither the human nor the table
-    (measured, seed 0: 0.140 vs 0.052 m on the IRB-140, 0.234 vs 0.046 m on the Panda; with
-    SDF_t = 5 it equalled PD to 3-4 digits)."""
-    from dfgym import policy_specs
-    from dfgym.evaluation import EpisodeTask, run_episode
-
-    firas, pd = (run_episode(EpisodeTask(env_id, policy_specs.parse_policy(name), 0)).metrics for name in ("firas", "pd"))
-    print(env_id, {k: (firas[k], pd[k]) for k in ("min_distance", "goals_reached", "peak_force_environment")})
-    assert firas["min_distance"] > pd["min_distance"] + 0.02
-    assert firas["cycles"] == REPETITIONS
-    assert firas["peak_force_human"] == 0.0 and firas["peak_force_environment"] == 0.0

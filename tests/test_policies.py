@@ -308,29 +308,11 @@ def firas_repulsion_by_quadrature(eps, q, pts, threshold=5.0):
     return float(np.dot(excess, excess))
 
 
-def single_link_sdf_by_quadrature(eps, length, distance):
-    """Eq 1 of one straight link of ``length`` at a point ``distance`` from its midpoint, square to it."""
-    return quad(lambda s: 1.0 / (eps + (s - 0.5) ** 2 * length**2 + distance**2), 0.0, 1.0, epsrel=1e-13)[0]
-
-
-@pytest.mark.parametrize("robot, eps, distance", [(PLANAR, DEFAULT_EPS, 0.1965), (IRB, 1.0, 0.3), (IRB, 0.3, 0.05)])
-def test_influence_threshold_is_one_links_field_at_rho0(robot, eps, distance):
-    from dfgym.policies.firas import influence_threshold
-
-    longest = max(np.linalg.norm(b - a) for a, b in zip(*robot.segments(np.zeros(robot.nq))))
-    expected = single_link_sdf_by_quadrature(eps, longest, distance)
-    assert influence_threshold(robot, DangerFieldParams(eps=eps), distance) == pytest.approx(expected, rel=1e-9)
-    if robot is PLANAR:  # the default influence distance keeps section 4's SDF_t = 5
-        assert expected == pytest.approx(5.0, abs=1e-3)
-        assert FirasController.from_env(fake_env(PLANAR, "torque")).sdf_threshold == pytest.approx(expected, rel=1e-9)
-
-
 def test_firas_command_is_eq17_by_quadrature():
-    """-gamma grad U - k_rep grad U_rep - K_D qd with U_rep from scipy's SDF and central differences:
+    """-gamma grad U - grad U_rep - K_D qd with U_rep from scipy's SDF and central differences:
     nothing of dfgym's danger field or of FIRAS's own repulsion() in the expected value."""
     rng = np.random.default_rng(7)
-    gain = 2.5
-    policy = FirasController.from_env(fake_env(PLANAR, "torque"), repulsion_gain=gain, sdf_threshold=5.0)
+    policy = FirasController.from_env(fake_env(PLANAR, "torque"))
     pd = PDController.from_env(fake_env(PLANAR, "torque"))
     eps, gamma, k_d = DEFAULT_EPS, 10.0, 10.0  # section 4
     active = 0
@@ -342,12 +324,12 @@ def test_firas_command_is_eq17_by_quadrature():
         pts = np.c_[on_link + np.outer(rng.uniform(0.1, 0.3, 3) * rng.choice([-1, 1], 3), normal), np.zeros(3)]
         qd = rng.normal(size=2)
         obs = dict(q=q, qd=qd, goal=goal, points=pts)
-        grad_rep = gain * central_difference(lambda x: firas_repulsion_by_quadrature(eps, x, pts), q, h=1e-6)
+        grad_rep = central_difference(lambda x: firas_repulsion_by_quadrature(eps, x, pts), q, h=1e-6)
         grad_u = central_difference(lambda x: planar_u(x, goal), q, h=1e-6)
         expected = -gamma * grad_u - grad_rep - k_d * qd
         np.testing.assert_allclose(policy.command(obs), expected, rtol=1e-6, atol=1e-5)
         # its storage adds U_rep to gamma U + 1/2 qd^T B qd
-        v = gamma * planar_u(q, goal) + 0.5 * qd @ PLANAR.mass_matrix(q) @ qd + gain * firas_repulsion_by_quadrature(eps, q, pts)
+        v = gamma * planar_u(q, goal) + 0.5 * qd @ PLANAR.mass_matrix(q) @ qd + firas_repulsion_by_quadrature(eps, q, pts)
         assert policy.storage(obs) == pytest.approx(v, rel=1e-9)
         on = max(quad_sdf(eps, q, r[:2]) for r in pts) > 5.0
         active += on
@@ -431,8 +413,6 @@ def test_unknown_policy_name_lists_known():
         (PassivityController, "k_p", -0.5),
         (PassivityController, "k_o", np.nan),
         (FirasController, "sdf_threshold", -5.0),
-        (FirasController, "repulsion_gain", -1.0),
-        (FirasController, "influence_distance", -0.3),
         (PDController, "gamma", "big"),
         (PDController, "k_d", "big"),
         (PDController, "k_d", [1.0, 2.0, 3.0]),

@@ -54,7 +54,7 @@ SPEC = RobotSpec(
     home=CYCLE_START,
     eps=1.0,
     action_scale=(ACCELERATION_SCALE,) * 6,
-    controller=dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5), repulsion_gain=1.0, influence_distance=0.3),
+    controller=dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5)),
     sensor_link="link6",
     human_cell=HUMAN_CELL,
     reach=1.0,  # the v0 ids' observation space (the model's bound, RobotModel.reach, is 1.18 m)

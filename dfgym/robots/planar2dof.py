@@ -16,5 +16,5 @@ SPEC = RobotSpec(
     substeps=2,
     home=(0.0, 0.0),
     eps=DEFAULT_EPS,
-    controller=dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0, repulsion_gain=1.0, influence_distance=0.1965),
+    controller=dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0),
 )
