@@ -149,9 +149,10 @@ def field_into(params: DangerFieldParams, a, b, ja, jb, qd, points, sdf, ddf, gr
 
     For a control loop: all arguments C-contiguous, writeable float64 NumPy arrays of the
     shapes of :func:`danger_field` (unbatched), outputs ``sdf``, ``ddf`` (m,) and ``grad_sdf``,
-    ``ddf_dqd`` (m, n) preallocated; only the sizes are checked (other dtypes, layouts or
-    numbers of dimensions compile a new signature, ~5 s). Returns the sum of all outputs, not
-    finite if any input was not or a size did not match (nothing is written then).
+    ``ddf_dqd`` (m, n) preallocated; only the sizes are checked (other dtypes or layouts
+    compile a new signature, ~5 s; other numbers of dimensions do not compile). Returns the sum
+    of all outputs, not finite if any input was not or a size did not match (nothing is written
+    then).
     """
     return _kernel.field_one(params.eps, params.lambda1, params.lambda2, params.lambda3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)
 

@@ -58,8 +58,10 @@ NEAR_DISTANCE = 0.15
 
 def field_along_path(field: Sequence[float], positions) -> float:
     """The static field integrated over the end-effector path, sum_k SDF_k |x_k - x_(k-1)|
-    (m): what a pass costs by where it goes, not by how fast. ``field`` per step (k,), the
-    total SDF after each step; ``positions`` per state (k + 1, 3)."""
+    (an integral, units m, under the name the validity issue gives it): what a pass costs by
+    where it goes, not by how fast. Only the end effector's displacement counts (an elbow
+    sweeping past while the tool stays still adds nothing). ``field`` per step (k,), the total
+    SDF after each step; ``positions`` per state (k + 1, 3)."""
     f = _array("field", field)
     x = _array("positions", positions, ndim=2)
     if x.shape[0] != f.size + 1:
@@ -68,8 +70,10 @@ def field_along_path(field: Sequence[float], positions) -> float:
 
 
 def near_speed(distances: Sequence[float], speeds: Sequence[float], within: float = NEAR_DISTANCE) -> float:
-    """Largest robot speed (m/s) at the states within ``within`` m of an obstacle or human
-    surface (0 if the robot never came that near). ``distances`` and ``speeds`` per state."""
+    """Largest robot speed (m/s) at the states where the robot is within ``within`` m of an
+    obstacle or human surface (0 if it never came that near). ``distances`` and ``speeds`` per
+    state; the recorder's speed is the fastest wire-model point anywhere on the robot, which need
+    not be the point that is near (an upper bound of the near point's speed)."""
     d, v = _array("distances", distances), _array("speeds", speeds)
     if d.shape != v.shape:
         raise ValueError(f"distances and speeds must have the same shape, got {d.shape} and {v.shape}")
@@ -295,7 +299,7 @@ class EpisodeRecord:
     storage: np.ndarray | None
     power: np.ndarray
     new_goal: np.ndarray
-    robot_speed: np.ndarray | None = None
+    robot_speed: np.ndarray
     human_distance: np.ndarray | None = None
     contact_steps: np.ndarray | None = None
     contact_regions: tuple[str, ...] = ()

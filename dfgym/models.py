@@ -36,7 +36,8 @@ class KinematicsResult(NamedTuple):
         then angular, LOCAL_WORLD_ALIGNED (origin of the frame, world axes).
     a, b, ja, jb and ee_position are views of two arrays owned by this result (b[i] is a[i + 1]),
     C-contiguous and writeable: the layout the compiled danger field takes without a copy.
-    :meth:`RobotModel.kinematics` returns the same result again for the same q: do not modify it.
+    :meth:`RobotModel.kinematics` returns the same result again for the same q, and ``segments``,
+    ``segment_jacobians``, ``ee_pose`` and ``ee_jacobian`` return its arrays: do not modify them.
     """
 
     a: np.ndarray

@@ -612,7 +612,8 @@ def _reaching_human_episode(steps=2500):
     rows, parked = [], 0
     for _ in range(steps):
         obs, _, _, _, info = env.step(policy.predict(obs)[0])
-        rows.append([*obs["q"], *obs["qd"], info["contact_force"], info["cost_collision"], info["min_distance"]])
+        rows.append([*obs["q"], *obs["qd"], info["contact_force_human"], info["contact_force"],
+                     info["cost_collision"], info["min_distance"]])
         parked += env.unwrapped.human._parked
     env.close()
     return np.array(rows), parked
@@ -626,7 +627,7 @@ def test_parked_bodies_change_no_contact(monkeypatch):
     lazy, parked = _reaching_human_episode()
     monkeypatch.setattr(core, "CONTACT_MARGIN", math.inf)
     eager, never = _reaching_human_episode()
-    assert lazy[:, -2].sum() > 100 and parked > 500 and never == 0  # touching, and parked in between
+    assert (lazy[:, -4] > 0).sum() > 20 and parked > 500 and never == 0  # touching the human, parked in between
     np.testing.assert_array_equal(lazy, eager)
 
 

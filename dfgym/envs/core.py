@@ -14,8 +14,8 @@ robot at each point (eq 1-3); and ``wrench`` (6,) where the robot has a wrist se
 
 Info: ``danger_field``, the total DF = sum_j (SDF_j + DDF_j); ``cost``, the danger-field cost
 ``control_dt * danger_field`` (>= 0; an episode's cost is the time integral of DF);
-``cost_collision``, 1 while the robot touches anything but itself (posts, table, pedestal,
-balloon, human); ``min_distance``,
+``cost_collision``, 1 while the robot touches or penetrates anything but itself (posts, table,
+pedestal, balloon, human: a PyBullet contact point at distance <= 0); ``min_distance``,
 the smallest robot-surface to obstacle/human-surface distance (negative when penetrating,
 capped at ``DISTANCE_CAP``), in closed form from the collision capsules (:mod:`dfgym.distances`:
 the robot's links are capsules on its wire-model segments, of radii ``robot_model.link_radii``);
@@ -136,8 +136,10 @@ class DangerFieldEnv(gym.Env, EzPickle):
         self.arm = SimArm(self._cid, model, "torque" if self.control_mode == "torque" else "position",
                           spec.position_gain, spec.velocity_gain, spec.sensor_link)
         self.cell.build(self.world, self.arm)
-        self._contact_kinds = dict(self.cell.contact_kinds)
-        self._kinds = tuple(k for k in CONTACT_KINDS if k in self._contact_kinds.values())  # the cell's kinds
+        kinds = self.cell.contact_kinds
+        self._force_key = {body: f"contact_force_{kind}" for body, kind in kinds.items()}  # info key per body
+        self._force_keys = tuple(f"contact_force_{k}" for k in CONTACT_KINDS  # "environment" always: any other body
+                                 if k in kinds.values() or k == "environment")
         self.task.build(self.world, model, self.cell)
         self._initial_state = self.world.save_state()
         self.human = self.cell.human
@@ -166,7 +168,8 @@ class DangerFieldEnv(gym.Env, EzPickle):
             obs["wrench"] = spaces.Box(-WRENCH_RANGE, WRENCH_RANGE, dtype=np.float64)
         self._field_gradients = np.empty((m, n)), np.empty((m, n))
         # farther than this from the cell's surfaces, the robot cannot touch them in one control step
-        self._contact_reach = CONTACT_MARGIN + (float(np.abs(qd_cap).sum()) * model.reach + CELL_SPEED_BOUND) * self.control_dt
+        surface_reach = model.reach + float(model.link_radii.max())  # of any point of the links' capsules
+        self._contact_reach = CONTACT_MARGIN + (float(np.abs(qd_cap).sum()) * surface_reach + CELL_SPEED_BOUND) * self.control_dt
         self.observation_space = spaces.Dict(obs)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
         self._action_shape = (n,)
@@ -254,14 +257,14 @@ class DangerFieldEnv(gym.Env, EzPickle):
         if self._has_wrench:
             obs["wrench"] = self.arm.wrench(contacts, WRENCH_RANGE)
         total = sum(sdf.tolist()) + sum(ddf.tolist())
-        forces = self._contact_forces(contacts)
+        forces, touching = self._contact_forces(contacts)
         info = {
             "cost": self.control_dt * total,
-            "cost_collision": float(bool(contacts) and any(c[2] != self.arm.body for c in contacts)),
+            "cost_collision": touching,
             "danger_field": total,
             "min_distance": min(self._surface_distance(kin), DISTANCE_CAP),
             "contact_force": sum(forces.values()),
-            **{f"contact_force_{kind}": force for kind, force in forces.items()},
+            **forces,
             "is_success": bool(success),
             "task_error": error,
             "action_clipped": clipped,
@@ -269,13 +272,18 @@ class DangerFieldEnv(gym.Env, EzPickle):
         }
         return obs, info
 
-    def _contact_forces(self, contacts) -> dict[str, float]:
-        """Summed normal force (N) of the contacts on the robot with each kind of the cell's bodies."""
-        forces = dict.fromkeys(self._kinds, 0.0)
+    def _contact_forces(self, contacts) -> tuple[dict[str, float], float]:
+        """``contact_force_<kind>`` -> summed normal force (N) of the contacts on the robot with
+        each kind of the cell's bodies (bodies the cell does not list: environment), and 1.0 if it
+        touches or penetrates any other body (else 0.0)."""
+        forces = dict.fromkeys(self._force_keys, 0.0)
+        touching = 0.0
         for c in contacts:
             if c[2] != self.arm.body:
-                forces[self._contact_kinds.get(c[2], "environment")] += c[9]
-        return forces
+                forces[self._force_key.get(c[2], "contact_force_environment")] += c[9]
+                if c[8] <= 0.0:  # touching or penetrating, not only within PyBullet's contact threshold
+                    touching = 1.0
+        return forces, touching
 
     def _surface_distance(self, kin) -> float:
         """Smallest robot-to-cell surface distance (m), uncapped; also kept as

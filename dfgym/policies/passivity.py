@@ -26,13 +26,15 @@ class PassivityController(Policy):
     :class:`FieldGain` (section 6: ``alpha = FieldGain(0.5)`` is 0.5 SDF, ``beta`` 0.5 DDF).
 
     Discrete time, on acceleration arms (``control_dt`` given, as by ``from_env``): the env
-    integrates the reference over control_dt, qd <- qd + dt T. The steering term
+    integrates the reference over control_dt, qd_ref <- qd_ref + dt T, which the joints track
+    (the policy sees the measured qd: the forms below hold for qd_ref = qd, and where a command
+    exceeds the action limits the env's clipping changes it). The steering term
     S = -alpha P(qd) grad SDF^T is workless (qd^T S = 0), but one explicit step of it lengthens
     qd (by dt^2 |S|^2 in |qd|^2), which next to the human grows into kN contacts at small eps;
     it is applied as the rotation of qd through theta = dt |S| / |qd| (at most a quarter turn)
     towards S, which keeps |qd|: S sin(theta)/(dt |S| / |qd|) - qd (1 - cos theta)/dt. The dissipative
     terms D = -K_D qd - beta dDF/dqd^T (qd^T D <= 0, Theorem 3.1) are scaled down where one step
-    would take |qd| past its minimum along D (overshoot): by min(1, -qd^T D / (dt |D|^2)).
+    would take |qd| past its minimum along D (overshoot): by min(1, max(0, -qd^T D) / (dt |D|^2)).
     Torque arms keep the continuous-time law (PyBullet integrates the full dynamics there;
     see the README's "Not done yet").
     """
@@ -75,7 +77,8 @@ def _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
     ``points``, its gradients summed over the points; alpha (beta) is multiplied by the total
     SDF (DDF) where ``alpha_per_sdf`` (``beta_per_ddf``): section 6's alpha = 0.5 SDF, beta = 0.5 DDF."""
     m, n = points.shape[0], qd.shape[0]
-    sdf, ddf, grad_sdf, ddf_dqd = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
+    sdf, ddf = np.full(m, np.nan), np.full(m, np.nan)  # NaN stays if the kernel refuses the sizes
+    grad_sdf, ddf_dqd = np.full((m, n), np.nan), np.full((m, n), np.nan)
     field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)
     if alpha_per_sdf:
         alpha *= sdf.sum()

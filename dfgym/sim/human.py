@@ -129,8 +129,9 @@ class Human:
         return motion[0, N_KEYPOINTS:], motion[1, N_KEYPOINTS:]
 
     def sync(self) -> None:
-        """Put parked bodies back at the last pose (e.g. before rendering)."""
-        if self._parked:
+        """Put parked bodies back at the last pose (e.g. before rendering; also after the world
+        restored a state, in which they may have been parked)."""
+        if self._parked or self._restores != self._world.restores:
             self._place(self._keypoints, True)
 
     def set_pose(self, pose: Sequence[float]) -> None:
