@@ -13,7 +13,7 @@ from dfgym.metrics import METRIC_NAMES, TIMING_NAMES, Interval
 
 # metric -> (column header, scale applied for display, what the column means)
 COLUMNS = {
-    "success": ("success", 1.0, "fraction of seeds whose task succeeded (cycles: all 8 legs ended within the time limit)"),
+    "success": ("success", 1.0, "fraction of seeds whose task succeeded (cycles: all 8 legs reached their goal)"),
     "time_to_goal": ("t_goal s", 1.0, "time of the first success (s), over successful seeds"),
     "cycles": ("cycles", 1.0, "cycles: repetitions of the cycle completed"),
     "goals_reached": ("goals", 1.0, "cycles: legs whose goal was reached (of 8)"),

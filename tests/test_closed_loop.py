@@ -307,6 +307,7 @@ def _balloon_legs_timed_out(run) -> None:
     reached = run["duration"] < LEG_TIMEOUT - 0.01
     assert list(np.flatnonzero(~reached)) == [4, 6]
     assert run["goals_reached"] == 2 * REPETITIONS - 2
+    assert not run["success"]  # success is all eight legs reached (the validity issue)
 
 
 def _touches_the_balloon_only(run):
@@ -316,7 +317,7 @@ def _touches_the_balloon_only(run):
 
 def test_cycle_completes_with_human_absent(cycle_without_human):
     run = cycle_without_human
-    assert run["success"] and run["cycles"] == REPETITIONS
+    assert run["cycles"] == REPETITIONS
     _balloon_legs_timed_out(run)
     _touches_the_balloon_only(run)
     # legs without contact take 2.6-3.8 s (measured); the whole cycle well within the time limit
@@ -326,7 +327,7 @@ def test_cycle_completes_with_human_absent(cycle_without_human):
 def test_cycle_slows_down_while_human_near(cycle_with_human, cycle_without_human):
     """Section 6, Fig. 6-7: the danger field on the human rises and the robot moves more slowly."""
     run, free = cycle_with_human, cycle_without_human
-    assert run["success"] and run["cycles"] == REPETITIONS
+    assert run["cycles"] == REPETITIONS
     _balloon_legs_timed_out(run)
     legs, df = run["leg"], run["df"]
     # the human's torso is inside the cell from about 7 s to 33 s (second and third repetition)

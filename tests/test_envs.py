@@ -236,3 +236,15 @@ def test_every_contact_counts_as_a_collision(env_id):
     assert info["contact_force_environment"] > 0.0 and info["contact_force_human"] == 0.0
     assert info["contact_force"] == pytest.approx(sum(info[f"contact_force_{k}"] for k in ("human", "balloon", "environment")))
     env.close()
+
+
+def test_cycle_succeeds_only_when_every_leg_reaches_its_goal():
+    """IRB140Cycle success: all 8 legs reached (PD pushes through the balloon and reaches all;
+    the passivity controller yields on it and times out on 2), cycles completed apart."""
+    from dfgym import policy_specs
+    from dfgym.evaluation import EpisodeTask, run_episode
+
+    pd, passivity = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 0)).metrics
+                     for name in ("pd", "passivity"))
+    assert (pd["goals_reached"], pd["cycles"], pd["success"]) == (8, 4, 1.0)
+    assert (passivity["goals_reached"], passivity["cycles"], passivity["success"]) == (6, 4, 0.0)

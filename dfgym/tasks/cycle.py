@@ -3,8 +3,8 @@
 Four repetitions from the layout's ``cycle_start``, the tool along ``cycle_orientation`` at
 both goals; the soft balloon (compliant contact) is put on the table under the first goal at
 the start of the third repetition. A leg ends when its goal is reached or after
-``LEG_TIMEOUT`` s; the episode ends after the eighth leg, with ``is_success`` (all four
-repetitions done, reached or not); ``info["cycles"]`` counts completed repetitions and
+``LEG_TIMEOUT`` s; the episode ends after the eighth leg, with ``is_success`` if all eight
+legs reached their goal; ``info["cycles"]`` counts completed repetitions and
 ``info["goals_reached"]`` the legs whose goal was reached (the others timed out, e.g.
 pressing on the balloon).
 """
@@ -41,7 +41,7 @@ class Cycle(PoseTask):
         self.leg += 1
         self._leg_start = time
         if self.leg == 2 * REPETITIONS:
-            return True, True
+            return True, self.goals_reached == 2 * REPETITIONS
         if self.leg == BALLOON_LEG:
             self._cell.place_balloon()
         self.set_goal(self._leg_goal())
