@@ -56,8 +56,8 @@ class EpisodeRecorder:
         self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds", "static_field", "kinetic_field")}
         self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "new_goal", "human_distance", "robot_speed")}
         self._contacts: list[tuple[int, str, float]] = []
-        self._kinds = [key for key in info if key.startswith("contact_force_")]
-        self._forces: dict[str, list] = {key: [] for key in self._kinds}
+        self._kinds = [key for key in info if key.startswith("contact_force_")]  # per kind of body touched
+        self._steps.update({key: [] for key in self._kinds})
         self._goal = np.array(obs["goal"])
         if self._human is not None:
             self._previous = self._near_state()
@@ -74,7 +74,7 @@ class EpisodeRecorder:
         s["static_field"].append(float(obs["sdf"].sum()))
         s["kinetic_field"].append(float(obs["ddf"].sum()))
         for key in self._kinds:
-            self._forces[key].append(float(info[key]))
+            s[key].append(float(info[key]))
         if self._human is not None:
             current = self._near_state()
             if current is not None:
@@ -103,8 +103,8 @@ class EpisodeRecorder:
             contact_regions=tuple(c[1] for c in contacts),
             contact_speeds=np.array([c[2] for c in contacts], dtype=np.float64) if human else None,
             m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD) if human else None,
-            contact_force_by_kind={key.removeprefix("contact_force_"): np.array(v, dtype=np.float64)
-                                   for key, v in self._forces.items()},
+            contact_force_by_kind={key.removeprefix("contact_force_"): np.array(s[key], dtype=np.float64)
+                                   for key in self._kinds},
             cycles=self._info.get("cycles"),
             goals_reached=self._info.get("goals_reached"),
         )

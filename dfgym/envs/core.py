@@ -151,7 +151,8 @@ class DangerFieldEnv(gym.Env, EzPickle):
         # for lambda = (2, 2, 1), and the wrist sensor saturates at WRENCH_RANGE.
         qd_cap = self.arm.velocity_cap
         reach = model.reach if spec.reach is None else spec.reach
-        speed_cap = float(np.abs(qd_cap).sum()) * reach  # |v| <= reach * sum |qd_i|
+        joint_speed = float(np.abs(qd_cap).sum())
+        speed_cap = joint_speed * reach  # |v| <= reach * sum |qd_i|
         segments, m, params = model.n_segments, self.cell.n_points, self.danger_field_params
         obs = {
             # joint limits are soft constraints in PyBullet: allow a small overshoot
@@ -169,7 +170,7 @@ class DangerFieldEnv(gym.Env, EzPickle):
         self._field_gradients = np.empty((m, n)), np.empty((m, n))
         # farther than this from the cell's surfaces, the robot cannot touch them in one control step
         surface_reach = model.reach + float(model.link_radii.max())  # of any point of the links' capsules
-        self._contact_reach = CONTACT_MARGIN + (float(np.abs(qd_cap).sum()) * surface_reach + CELL_SPEED_BOUND) * self.control_dt
+        self._contact_reach = CONTACT_MARGIN + (joint_speed * surface_reach + CELL_SPEED_BOUND) * self.control_dt
         self.observation_space = spaces.Dict(obs)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
         self._action_shape = (n,)

@@ -195,15 +195,17 @@ class Policy:
     def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
         return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
 
-    def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray, damping: bool = True) -> np.ndarray:
-        """-grad(potential) - K_D qd (unless not ``damping``), plus g(q) on torque arms or
-        J^T h_ext on acceleration arms."""
-        out = minus_grad - self.k_d @ obs["qd"] if damping else minus_grad.copy()
+    def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray) -> np.ndarray:
+        """-grad(potential) - K_D qd, compensated (:meth:`_compensated`)."""
+        return self._compensated(kin, obs, minus_grad - self.k_d @ obs["qd"])
+
+    def _compensated(self, kin: KinematicsResult, obs, command: np.ndarray) -> np.ndarray:
+        """``command`` plus, in place, g(q) on torque arms or J^T h_ext on acceleration arms."""
         if self.control_mode == "torque":
-            out += self.robot.gravity(obs["q"])
+            command += self.robot.gravity(obs["q"])
         elif self.uses_wrench:
-            out += obs["wrench"] @ kin.ee_jacobian
-        return out
+            command += obs["wrench"] @ kin.ee_jacobian
+        return command
 
     def _command(self, obs) -> np.ndarray:
         raise NotImplementedError

@@ -51,7 +51,7 @@ class PassivityController(Policy):
     def _command(self, obs) -> np.ndarray:
         q, qd, points = obs["q"], _as_float_array("qd", obs["qd"]), obs["points"]
         kin = self.robot.kinematics(q)
-        out = self._base_command(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient, damping=False)
+        out = self._compensated(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
         steer, dissipation = np.zeros(self.n), -(self.k_d @ qd)
         if len(points):
             p = self.danger_field_params
