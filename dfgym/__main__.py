@@ -249,7 +249,8 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
         env_kwargs = _key_values("--env-kwargs", args.env_kwargs)
         policy_params = _key_values("--policy-params", args.policy_params)
         if policy_params:
-            pairs = [(e, replace(s, params=policy_params) if s.path is None and s.name != "random" else s) for e, s in pairs]
+            pairs = [(e, replace(s, params=policy_params) if s.path is None and s.name != policy_specs.RANDOM else s)
+                     for e, s in pairs]
         if env_kwargs or policy_params:
             _check_make(pairs, env_kwargs)
         if args.seeds is not None and (min(args.seeds) < 0 or len(set(args.seeds)) < len(args.seeds)):

@@ -127,7 +127,7 @@ def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True, ray_
     results: list[EpisodeResult | None] = [None] * len(tasks)
     for i, result in (finished or {}).items():
         results[i] = result
-    todo = [i for i in _longest_first(tasks) if results[i] is None]
+    todo = [i for i in range(len(tasks)) if results[i] is None]
     bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="episodes", unit="ep", disable=not progress)
 
     def finish(i: int, result: EpisodeResult) -> None:
@@ -140,18 +140,18 @@ def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True, ray_
         if todo and ray_address is not None:
             with ray_session(ray_address, jobs) as ray:
                 remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(run_episode)
-                refs = {remote.remote(tasks[i]): i for i in todo}
+                refs = {remote.remote(tasks[i]): i for i in _longest_first(tasks, todo)}
                 pending = list(refs)
                 while pending:
                     done, pending = ray.wait(pending, num_returns=1)
                     finish(refs[done[0]], ray.get(done[0]))
         elif jobs == 1 or not todo:
-            for i in sorted(todo):
+            for i in todo:
                 finish(i, run_episode(tasks[i]))
         else:
             context = multiprocessing.get_context("spawn")  # no fork after PyBullet or torch
             with ProcessPoolExecutor(max_workers=int(jobs), mp_context=context) as pool:
-                futures = {pool.submit(run_episode, tasks[i]): i for i in todo}
+                futures = {pool.submit(run_episode, tasks[i]): i for i in _longest_first(tasks, todo)}
                 for future in as_completed(futures):
                     finish(futures[future], future.result())
     finally:
@@ -184,9 +184,10 @@ def ray_session(address: str, cpus: int):
         ray.shutdown()
 
 
-def _longest_first(tasks: Sequence[EpisodeTask]) -> list[int]:
-    """Task indices, longest possible episodes first, so that no long one starts last and runs alone."""
-    return sorted(range(len(tasks)), key=lambda i: -_step_limit(tasks[i]))
+def _longest_first(tasks: Sequence[EpisodeTask], indices: Sequence[int]) -> list[int]:
+    """``indices`` of ``tasks``, longest possible episodes first (stable), so that no long one
+    starts last and runs alone on a parallel run."""
+    return sorted(indices, key=lambda i: -_step_limit(tasks[i]))
 
 
 def _step_limit(task: EpisodeTask) -> int:

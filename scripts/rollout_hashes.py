@@ -36,7 +36,8 @@ def rollout_hash(env_id: str, driver: str, episodes: int, steps: int) -> tuple[s
     policy = make_policy("passivity", env) if driver == "passivity" else None
     digest, taken = hashlib.sha256(), 0
     for space in (*env.observation_space.spaces.values(), env.action_space):
-        _feed(digest, space.low), _feed(digest, space.high)
+        for bound in (space.low, space.high):
+            _feed(digest, bound)
     for seed in range(episodes):
         obs, info = env.reset(seed=seed)
         env.action_space.seed(seed)
