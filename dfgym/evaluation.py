@@ -9,6 +9,7 @@ job counts. Only the controller compute times (``metrics.TIMING_NAMES``) vary.
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import logging
 import multiprocessing
@@ -68,7 +69,7 @@ def _storage_function(env):
 
     if not set(STORAGE_GAINS) <= set(env.unwrapped.contract.robot.controller):
         return None
-    return Policy.from_env(env).storage
+    return functools.partial(Policy.from_env(env).storage, check=False)  # the env's own observations
 
 
 def run_episode(task: EpisodeTask) -> EpisodeResult:

@@ -34,6 +34,9 @@ class KinematicsResult(NamedTuple):
     ee_position: (3,), ee_rotation: (3, 3) of the end-effector frame in the world.
     ee_jacobian: (6, n) geometric Jacobian of the end-effector frame, linear rows first,
         then angular, LOCAL_WORLD_ALIGNED (origin of the frame, world axes).
+    joint_jacobians: (6, n) Pinocchio's WORLD joint Jacobians: column i is joint i's unit twist
+        (v_i; w_i) at the world origin, so a point p moved by joints 1..k moves at
+        sum_{i <= k} (v_i + w_i x p) qd_i (:meth:`RobotModel.moving_joints` gives k).
     a, b, ja, jb and ee_position are views of two arrays owned by this result (b[i] is a[i + 1]),
     C-contiguous and writeable: the layout the compiled danger field takes without a copy.
     :meth:`RobotModel.kinematics` returns the same result again for the same q, and ``segments``,
@@ -47,6 +50,7 @@ class KinematicsResult(NamedTuple):
     ee_position: np.ndarray
     ee_rotation: np.ndarray
     ee_jacobian: np.ndarray
+    joint_jacobians: np.ndarray
 
 def load_robot(name: str) -> RobotModel:
     """Return a new :class:`RobotModel` of the robot ``name`` of :data:`dfgym.robots.ROBOTS`."""
@@ -191,7 +195,8 @@ class RobotModel:
         points = np.array(self._point_views)
         jp = np.empty((len(points), 3, self.nq))
         ee_jacobian = np.empty((6, self.nq))
-        _point_jacobians(np.ascontiguousarray(self._joint_jacobians), points, self._point_columns, jp, ee_jacobian)
+        joint_jacobians = np.array(self._joint_jacobians, order="C")
+        _point_jacobians(joint_jacobians, points, self._point_columns, jp, ee_jacobian)
         result = KinematicsResult(
             a=points[:-1],
             b=points[1:],
@@ -200,9 +205,16 @@ class RobotModel:
             ee_position=points[-1],
             ee_rotation=self._ee_rotation_view.copy(),
             ee_jacobian=ee_jacobian,
+            joint_jacobians=joint_jacobians,
         )
         self._last = (key, result)
         return result
+
+    def moving_joints(self, link: str) -> int:
+        """How many joints move URDF link ``link``: the first k of the serial chain."""
+        if not self.model.existFrame(link, pin.FrameType.BODY):
+            raise ValueError(f"{self.urdf_path}: no link named {link!r}")
+        return int(self.model.frames[self.model.getFrameId(link, pin.FrameType.BODY)].parentJoint)
 
     def segments(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wire-model segment endpoints (a, b), each (L, 3), in the world frame."""

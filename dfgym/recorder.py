@@ -5,7 +5,7 @@ through its contract (``env.unwrapped.contract``: the simulated arm's and the hu
 read-only queries, no state change):
 
 - T_ext for inequality (13). Torque-controlled arms: sum over contact points on the arm of
-  J_p(q)^T f (PyBullet's point Jacobian, f the normal plus friction force on the robot;
+  J_p(q)^T f (Pinocchio's point Jacobian, f the normal plus friction force on the robot;
   :meth:`dfgym.sim.arm.SimArm.contact_torque`).
   Position-controlled arms (Remark 4): J^T h_ext with the wrist wrench of the observation.
 - Human envs: the robot-human separation without the env's 1 m cap
@@ -21,8 +21,11 @@ read-only queries, no state change):
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from dfgym._jit import njit
 from dfgym.iso15066 import robot_effective_mass
 from dfgym.metrics import EpisodeRecord
 
@@ -58,7 +61,7 @@ class EpisodeRecorder:
         self._contacts: list[tuple[int, str, float]] = []
         self._kinds = [key for key in info if key.startswith("contact_force_")]  # per kind of body touched
         self._steps.update({key: [] for key in self._kinds})
-        self._goal = np.array(obs["goal"])
+        self._goal = obs["goal"].tobytes()
         if self._human is not None:
             self._previous = self._near_state()
         self._state(obs, info)
@@ -119,14 +122,15 @@ class EpisodeRecorder:
         st["min_distance"].append(float(info["min_distance"]))
         if self._storage is not None:
             st["storage"].append(float(self._storage(obs)))
-        st["new_goal"].append(not np.array_equal(obs["goal"], self._goal))
-        self._goal = np.array(obs["goal"])
+        goal = obs["goal"].tobytes()
+        st["new_goal"].append(goal != self._goal)
+        self._goal = goal
         if self._torque:
             t_ext = self._arm.contact_torque(obs["q"])
         else:
             t_ext = kin.ee_jacobian.T @ obs["wrench"]
         st["power"].append(float(qd @ t_ext))
-        st["robot_speed"].append(float(np.linalg.norm(np.concatenate([kin.ja @ qd, kin.jb[-1:] @ qd]), axis=1).max()))
+        st["robot_speed"].append(_fastest_point_speed(kin.ja, kin.jb, qd))
         if self._human is not None:
             st["human_distance"].append(self._env.surface_distance)
 
@@ -170,3 +174,19 @@ class EpisodeRecorder:
             return np.zeros(3)
         com, v, omega = states[link]
         return v + np.cross(omega, point - com)
+
+
+@njit
+def _fastest_point_speed(ja, jb, qd) -> float:
+    """Largest |J qd| over the wire model's points (the segment starts ``ja`` and the last end)."""
+    fastest = 0.0
+    for k in range(ja.shape[0] + 1):
+        jac = ja[k] if k < ja.shape[0] else jb[k - 1]
+        speed2 = 0.0
+        for x in range(3):
+            v = 0.0
+            for j in range(qd.shape[0]):
+                v += jac[x, j] * qd[j]
+            speed2 += v * v
+        fastest = max(fastest, speed2)
+    return math.sqrt(fastest)

@@ -2,7 +2,7 @@
 
 - Contact torque T_ext on a torque arm (planar): the arm pressed by a constant torque against a
   post comes to rest, so statics says T_ext = -T (no gravity in the plane); and each contact's
-  J_p^T f is recomputed with Pinocchio's joint Jacobian moved to the contact point.
+  J_p^T f is recomputed with PyBullet's point Jacobian (the recorder uses Pinocchio's).
 - ISO/TS 15066 power and force limiting on the IRB-140: a static human stands in the path of
   the tool; joint 1 is scripted to a constant speed (a ramp of the acceleration reference,
   then zero). Each contact's region comes from the body's name and REFERENCE.md's region of
@@ -86,6 +86,26 @@ def point_jacobian(model, link_name, q, point):
     return jac[:3] - np.cross(r[:, None], jac[3:], axis=0)  # v = v_o + w x r = v_o - r x w
 
 
+def pybullet_point_jacobian(cid, body, link, point, q, joints):
+    """PyBullet's positional Jacobian (3, n) of world ``point`` on ``link``, columns in the
+    order of ``joints`` (the model's), at joint positions ``q``."""
+    movable = [j for j in range(p.getNumJoints(body, physicsClientId=cid))
+               if p.getJointInfo(body, j, physicsClientId=cid)[2] != p.JOINT_FIXED]
+    positions = [0.0] * len(movable)
+    for joint, value in zip(joints, q):
+        positions[movable.index(joint)] = float(value)
+    # calculateJacobian takes the point from the link's URDF origin (getLinkState's entry 4) in
+    # the axes of its centre-of-mass frame (entry 1): with the URDF frame's axes (entry 5) it
+    # is off by up to 0.2 m/rad on the Panda, whose inertial frames are rotated
+    state = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=cid)
+    origin, orientation = state[4], state[1]
+    rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+    local = rotation.T @ (np.asarray(point) - np.asarray(origin))
+    zeros = [0.0] * len(movable)
+    linear, _ = p.calculateJacobian(body, link, local.tolist(), positions, zeros, zeros, physicsClientId=cid)
+    return np.asarray(linear)[:, [movable.index(j) for j in joints]]
+
+
 def link_names(cid, body):
     return {j: p.getJointInfo(body, j, physicsClientId=cid)[12].decode() for j in range(p.getNumJoints(body, physicsClientId=cid))}
 
@@ -98,7 +118,7 @@ def test_contact_torque_balances_the_applied_torque_at_rest():
     env = gym.make("dfgym/PlanarReach-v0", scenario=PRESS, perturb=False)
     obs, info = env.reset(seed=0)
     base = env.unwrapped
-    cid, body, model = base.world.id, base.arm.body, base.robot_model
+    cid, body = base.world.id, base.arm.body
     recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
     recorder.reset(obs, info)
     action = np.array([0.2, 0.0])  # 10 N m on joint 1 turns link 1 onto the post
@@ -107,8 +127,7 @@ def test_contact_torque_balances_the_applied_torque_at_rest():
         recorder.step(obs, info, 0.0)
     contacts = [c for c in p.getContactPoints(bodyA=body, physicsClientId=cid) if c[2] != body]
     assert contacts and {c[3] for c in contacts} == {base.arm.joints[0]}  # link 1 on the post
-    names = link_names(cid, body)
-    by_hand = sum(point_jacobian(model, names[c[3]], obs["q"], np.array(c[5])).T
+    by_hand = sum(pybullet_point_jacobian(cid, body, c[3], c[5], obs["q"], base.arm.joints).T
                   @ (c[9] * np.array(c[7]) + c[10] * np.array(c[11]) + c[12] * np.array(c[13])) for c in contacts)
     t_ext = base.arm.contact_torque(obs["q"])
     # PyBullet's and Pinocchio's point Jacobians agree to about 2e-9 relative at this contact
@@ -118,6 +137,30 @@ def test_contact_torque_balances_the_applied_torque_at_rest():
     assert t_ext[0] == pytest.approx(-action[0] * base.action_scale[0], rel=1e-3)
     # and the recorded port power is qd^T T_ext of those torques
     assert recorder.record().power[-1] == pytest.approx(obs["qd"] @ by_hand, rel=1e-6, abs=1e-12)
+    env.close()
+
+
+def test_contact_torque_on_every_panda_link_against_pybullet():
+    """Random torques fold the Panda onto its pedestal and itself: T_ext on each step with
+    contacts equals the sum of PyBullet's point Jacobians^T f."""
+    env = gym.make("dfgym/FrankaReach-v1")
+    obs, _ = env.reset(seed=0)
+    base = env.unwrapped
+    cid, body = base.world.id, base.arm.body
+    rng = np.random.default_rng(0)
+    links, checked = set(), 0
+    for _ in range(2500):
+        obs, *_ = env.step(rng.uniform(-1.0, 1.0, 7).astype(np.float32))
+        contacts = [c for c in base.arm.contacts() if c[2] != body and c[3] != -1]
+        if not contacts:
+            continue
+        expected = sum(pybullet_point_jacobian(cid, body, c[3], c[5], obs["q"], base.arm.joints).T
+                       @ (c[9] * np.array(c[7]) + c[10] * np.array(c[11]) + c[12] * np.array(c[13])) for c in contacts)
+        # PyBullet's link states are single precision: ~1e-8 of the largest torque
+        np.testing.assert_allclose(base.arm.contact_torque(obs["q"]), expected, rtol=0, atol=1e-7 * np.abs(expected).max())
+        links |= {c[3] for c in contacts}
+        checked += 1
+    assert checked > 100 and len(links) >= 2
     env.close()
 
 

@@ -174,9 +174,12 @@ class Policy:
         """SB3's signature: normalised action clip(command / action_scale, -1, 1), and ``state``."""
         return np.clip(self.command(obs) / self.action_scale, -1.0, 1.0), state
 
-    def storage(self, obs) -> np.ndarray | float:
+    def storage(self, obs, check: bool = True) -> np.ndarray | float:
         """Storage function V of eq 10: gamma U + 1/2 qd^T B qd (B = I on acceleration arms,
-        Remark 4), plus the policy's own potential where it has one."""
+        Remark 4), plus the policy's own potential where it has one. ``check=False`` trusts
+        ``obs`` (an env's own unbatched observation) and skips the checks."""
+        if not check:
+            return float(self._storage(obs))
         obs, batched = self._check_obs(obs)
         if not batched:
             return float(self._finite(np.float64(self._storage(obs)), obs))

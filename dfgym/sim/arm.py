@@ -41,9 +41,8 @@ class SimArm:
         by_name = {info[1].decode(): j for j, info in enumerate(infos)}
         self.joints = [by_name[name] for name in model.joint_names]
         self.links = list(range(-1, len(infos)))
-        # PyBullet's movable joints, in its order (its Jacobians have one column each)
-        self._movable = [j for j, info in enumerate(infos) if info[2] != p.JOINT_FIXED]
-        self._columns = [self._movable.index(j) for j in self.joints]
+        # PyBullet link -> how many of the model's joints move it
+        self._moved_by = {j: model.moving_joints(info[12].decode()) for j, info in enumerate(infos)}
         self.sensor_links: set[int] = set()
         if sensor_link is not None:
             link_names = {info[12].decode(): j for j, info in enumerate(infos)}
@@ -153,34 +152,31 @@ class SimArm:
 
     def contact_torque(self, q: np.ndarray) -> np.ndarray:
         """T_ext (n,), model joint order: the sum over the contact points on the robot's links
-        of J_p(q)^T f, f the normal plus friction force on the robot (PyBullet's point Jacobian)."""
-        cid, body = self._cid, self.body
+        of J_p(q)^T f, f the normal plus friction force on the robot and J_p the point Jacobian
+        from Pinocchio's world joint Jacobians (:class:`dfgym.models.KinematicsResult`)."""
         torque = np.zeros(self.model.nq)
-        contacts = [c for c in self.contacts() if c[2] != body]
-        if not contacts:
-            return torque
-        positions = [0.0] * len(self._movable)
-        for column, value in zip(self._columns, q):
-            positions[column] = float(value)
-        zeros = [0.0] * len(positions)
-        for c in contacts:
-            link = c[3]
-            if link == -1:
-                continue  # the fixed base: no joint torque
-            force = _contact_force(c)
-            # calculateJacobian takes the point in the link's URDF frame (getLinkState's
-            # worldLinkFrame, entries 4-5), not in its centre-of-mass frame (entries 0-1)
-            origin, orientation = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=cid)[4:6]
-            rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-            local = rotation.T @ (np.asarray(c[5]) - np.asarray(origin))
-            linear, _ = p.calculateJacobian(body, link, local.tolist(), positions, zeros, zeros, physicsClientId=cid)
-            torque += (np.asarray(linear)[:, self._columns]).T @ force
+        rows = [(self._moved_by[c[3]], *c[5], *_contact_force(c)) for c in self.contacts()
+                if c[2] != self.body and c[3] != -1]  # the fixed base takes no joint torque
+        if rows:
+            _add_contact_torques(self.model.kinematics(q).joint_jacobians, np.array(rows), torque)
         return torque
 
 
 def _contact_force(c) -> np.ndarray:
     """The force (3,) on the robot at PyBullet contact point ``c``: normal plus both frictions."""
     return c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+
+
+@njit
+def _add_contact_torques(joint_jacobians, rows, torque) -> None:
+    """torque += J_p^T f for each row (k, p (3), f (3)) of a point p moved by the first k
+    joints: (v_i + w_i x p) . f = v_i . f + w_i . (p x f) per joint i (world joint Jacobians)."""
+    for r in range(rows.shape[0]):
+        px, py, pz, fx, fy, fz = rows[r, 1], rows[r, 2], rows[r, 3], rows[r, 4], rows[r, 5], rows[r, 6]
+        mx, my, mz = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx
+        for i in range(int(rows[r, 0])):
+            j = joint_jacobians[:, i]
+            torque[i] += j[0] * fx + j[1] * fy + j[2] * fz + j[3] * mx + j[4] * my + j[5] * mz
 
 
 @njit
