@@ -16,14 +16,13 @@ from pathlib import Path
 DEFAULT_EPISODES = 3
 """Seeds 0..2 per (env, policy) when neither --episodes nor --seeds is given."""
 DEFAULT_CYCLE_EPISODES = 2
-"""Fewer default seeds on the cycle ids, whose episodes are long (up to 60 s) and deterministic
-but for the random policy, so that the default benchmark stays short on 2 cores. Episodes are
-never shortened."""
+"""Fewer default seeds on the cycle ids, whose episodes are long (up to 60 s), so that the default
+benchmark stays short on 2 cores. Episodes are never shortened."""
 
 EVAL_HELP = """\
 Run policies on dfgym envs over seeds and print one table per env (policies as rows).
 Without options: every env id x every shipped controller (and random) x seeds 0..{n}
-(the cycles: seeds 0..1, they are deterministic but for the random policy), plus each
+(the cycles, whose episodes are long: seeds 0..1), plus each
 shipped RL agent on the env it was trained on, full-length episodes (up to 60 s each).
 
 Policies: a built-in name, a shipped agent's name, a `dfgym train` output DIR, or

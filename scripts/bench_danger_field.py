@@ -71,7 +71,7 @@ def old_implementation():
 def irb140_inputs(n_samples: int = 20):
     """Step time (s) after reset and at the sample states, and (params, kinematics, qd, points)
     while the human is near."""
-    env = gym.make("dfgym/IRB140Cycle-v0").unwrapped
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave").unwrapped
     obs, _ = env.reset(seed=0)
     client = env.world.id
     step = median_seconds(lambda: p.stepSimulation(physicsClientId=client), 2000, 7)

@@ -55,7 +55,7 @@ def interleaved(stmts: dict[str, Callable[[], object]], number: int, repeat: int
 
 def measure(args: argparse.Namespace) -> dict[str, float]:
     """Us per call of each row, for this process's dfgym."""
-    env = gym.make("dfgym/IRB140Cycle-v0").unwrapped
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave").unwrapped
     env.reset(seed=0)
     world, human, script = env.world, env.human, env.cell._script
     # each row walks through the whole episode on its own (--number 10000 times it once): where

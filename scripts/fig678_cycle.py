@@ -2,8 +2,8 @@
 
     python scripts/fig678_cycle.py [--out figures] [--seed 0]
 
-Runs ``dfgym/IRB140Cycle-v0`` (default human script: walks in at about 7 s, works beside the
-table, leaves at about 33 s; balloon on the first goal from the third repetition) under
+Runs ``dfgym/IRB140Cycle-v0`` with section 6's operator (``human_script="walk_in_and_leave"``:
+walks in at about 7 s, works beside the table, leaves at about 33 s; balloon on the first goal from the third repetition) under
 ``PassivityController`` with section 6's gains (eq 20) and writes
 
 - ``fig6_danger_field.png``: the danger field induced by the robot on the human (the total
@@ -39,7 +39,7 @@ from dfgym.tasks.cycle import REPETITIONS  # noqa: E402
 
 
 def cycle_rollout(seed: int) -> dict:
-    env = gym.make("dfgym/IRB140Cycle-v0")
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave")  # section 6's operator
     obs, info = env.reset(seed=seed)
     base = env.unwrapped
     model = base.robot_model

@@ -113,12 +113,12 @@ def test_irb140_cycle_safety_columns_against_pybullet(tmp_path, capsys):
 
     from dfgym.policies import PassivityController
 
-    env_id, steps = "dfgym/IRB140Cycle-v0", 2500  # 10 s: the human walks in at 7 s and starts working
+    env_id, steps = "dfgym/IRB140Cycle-v0", 2500  # 10 s: section 6's human walks in at 7 s and starts working
     assert run_cli("--env", env_id, "--policy", "passivity", "--seeds", "0", "--max-steps", str(steps),
-                   "--jobs", "1", "--out", str(tmp_path)) == 0
+                   "--env-kwargs", "human_script=walk_in_and_leave", "--jobs", "1", "--out", str(tmp_path)) == 0
     with (tmp_path / "episodes.csv").open() as f:
         row = next(csv.DictReader(f))
-    env = gym.make(env_id)
+    env = gym.make(env_id, human_script="walk_in_and_leave")
     obs, _ = env.reset(seed=0)
     base = env.unwrapped
     cid, body = base.world.id, base.arm.body

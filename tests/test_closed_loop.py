@@ -255,7 +255,8 @@ ABSENT = dict(human_script="static", human_params={"position": (1.2, -3.5), "hea
 
 
 def cycle_rollout(**kwargs) -> dict:
-    env = gym.make("dfgym/IRB140Cycle-v0", **kwargs)
+    """Section 6's experiment (its fixed operator) unless ``kwargs`` say otherwise."""
+    env = gym.make("dfgym/IRB140Cycle-v0", **{"human_script": "walk_in_and_leave", **kwargs})
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     model = base.robot_model
@@ -422,7 +423,7 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     from dfgym.evaluation import _storage_function
     from dfgym.recorder import EpisodeRecorder
 
-    env = gym.make("dfgym/IRB140Cycle-v0", eps=eps)
+    env = gym.make("dfgym/IRB140Cycle-v0", eps=eps, human_script="walk_in_and_leave")
     policy = PassivityController.from_env(env)
     recorder = EpisodeRecorder(env, _storage_function(env))
     obs, info = env.reset(seed=0)

@@ -1,5 +1,6 @@
 """Every registered environment: Gymnasium and SB3 API checks, determinism, pickling, vector envs."""
 
+import math
 import pickle
 
 import gymnasium as gym
@@ -90,16 +91,42 @@ def test_different_seeds_differ(seeded_env_id):
     env.close()
 
 
-def test_cycle_ignores_the_seed():
-    """IRB140Cycle-v0 is the fixed experiment of section 6 (start, goals, human script, balloon):
-    the same actions give the same trajectory whatever the seed, bit for bit."""
-    env = gym.make("dfgym/IRB140Cycle-v0")
+def test_section6_cycle_ignores_the_seed():
+    """IRB140Cycle-v0 with human_script="walk_in_and_leave" is the fixed experiment of section 6
+    (start, goals, human script, balloon): the same actions give the same trajectory whatever
+    the seed, bit for bit."""
+    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave")
     a = rollout(env, seed=1, steps=300, action_seed=4)
     b = rollout(env, seed=2, steps=300, action_seed=4)
     env.close()
     assert_identical(a, b)
     # and the actions do matter (the comparison is not of two constant traces)
     assert not np.array_equal(a[0]["q"], a[-1][0]["q"])
+
+
+@pytest.mark.parametrize("cycle_id", [e for e in dfgym.ENV_IDS if "Cycle" in e])
+def test_cycle_human_varies_with_the_seed(cycle_id):
+    """By default the cycles' operator (varied_walk_in) is drawn per seed: other seeds, another
+    walk (the start differs at reset); the same seed, the same one."""
+    env = gym.make(cycle_id)
+    starts = [env.reset(seed=seed)[0]["points"] for seed in (1, 2, 1)]
+    env.close()
+    assert not np.array_equal(starts[0], starts[1])
+    np.testing.assert_array_equal(starts[0], starts[2])
+
+
+def test_varied_walk_in_stays_in_its_ranges():
+    """Every draw is a valid walk in the documented ranges: enters the cell inside the enter-time
+    range and works for a time in the work-duration range, at the drawn speed."""
+    from dfgym.sim.human_scripts import VariedWalkIn
+
+    for seed in range(200):
+        script = VariedWalkIn(np.random.default_rng(seed))
+        walk_in, arrival, walk_out, _, _, _, speed = script._params[:7]
+        assert 1.0 <= speed <= 1.6
+        assert walk_in < 10.0 and arrival > 5.0 and walk_out - arrival >= 2.0
+        assert 1.1 <= script._work[0] <= 1.3 and -0.3 <= script._work[1] <= 0.1
+        assert all(abs(math.hypot(*point) - 3.7) < 1e-9 for point in (script._start, script._exit))
 
 
 def test_pickle_round_trip(env_id):
@@ -244,7 +271,8 @@ def test_cycle_succeeds_only_when_every_leg_reaches_its_goal():
     from dfgym import policy_specs
     from dfgym.evaluation import EpisodeTask, run_episode
 
-    pd, passivity = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 0)).metrics
-                     for name in ("pd", "passivity"))
+    section6 = (("human_script", "walk_in_and_leave"),)
+    pd, passivity = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 0,
+                                             env_kwargs=section6)).metrics for name in ("pd", "passivity"))
     assert (pd["goals_reached"], pd["cycles"], pd["success"]) == (8, 4, 1.0)
     assert (passivity["goals_reached"], passivity["cycles"], passivity["success"]) == (6, 4, 0.0)

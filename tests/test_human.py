@@ -325,7 +325,7 @@ def test_reach_into_workspace_touches_the_target_and_returns():
 
 
 def test_registry_and_bad_parameters():
-    assert set(SCRIPTS) == {"static", "walk_in_and_leave", "reach_into_workspace", "random_walk"}
+    assert set(SCRIPTS) == {"static", "walk_in_and_leave", "varied_walk_in", "reach_into_workspace", "random_walk"}
     with pytest.raises(ValueError, match="known scripts: static, walk_in_and_leave"):
         make_script("dance")
     bad = [
@@ -344,12 +344,18 @@ def test_registry_and_bad_parameters():
         ("random_walk", {"x_range": (0.2, 1.0), "y_range": (-0.5, 0.5)}, "keep_out_radius"),
         ("random_walk", {"period_range": (-1.0, 2.0)}, "period_range"),
         ("random_walk", {"n_terms": 0}, "n_terms"),
+        ("varied_walk_in", {"speed_range": (1.0, 2.0)}, "speed_range"),
+        ("varied_walk_in", {"enter_time_range": (9.0, 5.0)}, "enter_time_range"),
+        ("varied_walk_in", {"start_radius": 1.5}, "start_radius"),
+        ("varied_walk_in", {"work_duration_range": (2.0, 20.0)}, "work_duration_range"),
+        ("varied_walk_in", {"work_x_range": (3.0, 3.5)}, "work_position"),
     ]
     for name, params, word in bad:
         with pytest.raises(ValueError, match=word):
             make_script(name, np.random.default_rng(0), **params)
-    with pytest.raises(ValueError, match="rng"):
-        make_script("random_walk")
+    for name in ("random_walk", "varied_walk_in"):
+        with pytest.raises(ValueError, match="rng"):
+            make_script(name)
     with pytest.raises(ValueError, match="t must be finite"):
         make_script("static")(math.nan)
 

@@ -38,6 +38,8 @@ HUMAN_CELL = HumanCellLayout(
     script_params={
         "static": {"position": (1.2, -0.1)},
         "walk_in_and_leave": {"start": (1.2, -3.5), "work_position": (1.2, -0.1), "cell_radius": 2.0},
+        "varied_walk_in": {"start_bearing_range": (-1.52, -0.96), "start_radius": 3.7, "work_x_range": (1.1, 1.3),
+                           "work_y_range": (-0.3, 0.1), "cell_radius": 2.0},
         "reach_into_workspace": {"position": (1.05, -0.1), "target": (0.5, -0.1, 0.2), "floor_z": -0.75},
         "random_walk": {"x_range": (1.1, 1.9), "y_range": (-1.3, 1.1), "keep_out_radius": 1.0},
     },

@@ -113,7 +113,7 @@ class HumanCellLayout:
     cycle_start: tuple[float, ...]
     reach: ReachRegion
     script_params: Mapping = field(default_factory=dict, hash=False)
-    scripts: Mapping = field(default_factory=lambda: {"cycle": "walk_in_and_leave", "reach_pose": "random_walk"},
+    scripts: Mapping = field(default_factory=lambda: {"cycle": "varied_walk_in", "reach_pose": "random_walk"},
                              hash=False)
     balloon_radius: float = 0.13
     balloon_stiffness: float = 400.0

@@ -273,6 +273,51 @@ class WalkInAndLeave(Script):
     _kernel = staticmethod(_walk_in_and_leave)
 
 
+class VariedWalkIn(WalkInAndLeave):
+    """Section 6's operator with what a real one varies drawn per episode from ``rng``.
+
+    Uniform in the ranges, in this order: the bearings (from the robot base) of ``start`` and
+    of ``exit`` on the circle of radius ``start_radius``, the work position in
+    ``work_x_range`` x ``work_y_range``, the work heading, the time the torso enters the cell,
+    the time worked there (``leave_time`` = ``enter_time`` + it) and the walking speed. The
+    defaults are the IRB-140 cell's, around :class:`WalkInAndLeave`'s fixed experiment
+    (bearing -1.24 rad, radius 3.7 m, work at (1.2, -0.1) facing pi, enters at 7 s, works
+    26 s, 1.3 m/s): bearings +-0.28 rad, work position +-0.1 m in x and +-0.2 m in y, heading
+    +-0.35 rad, enters at 5-10 s, works 20-28 s, walks at 1.0-1.6 m/s. ``start_radius`` must
+    exceed ``cell_radius``, speeds lie in (0, 1.6] m/s, the work lasts at least 8 s.
+    """
+
+    random = True
+
+    def __init__(self, rng: np.random.Generator, start_bearing_range: Sequence[float] = (-1.52, -0.96),
+                 start_radius: float = 3.7, work_x_range: Sequence[float] = (1.1, 1.3),
+                 work_y_range: Sequence[float] = (-0.3, 0.1),
+                 work_heading_range: Sequence[float] = (math.pi - 0.35, math.pi + 0.35),
+                 enter_time_range: Sequence[float] = (5.0, 10.0), work_duration_range: Sequence[float] = (20.0, 28.0),
+                 speed_range: Sequence[float] = (1.0, 1.6), cell_radius: float = CELL_RADIUS) -> None:
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
+        ranges = {name: _interval(value, name, allow_equal=True) for name, value in (
+            ("start_bearing_range", start_bearing_range), ("work_x_range", work_x_range),
+            ("work_y_range", work_y_range), ("work_heading_range", work_heading_range),
+            ("enter_time_range", enter_time_range), ("work_duration_range", work_duration_range),
+            ("speed_range", speed_range))}
+        _in_range(start_radius, "start_radius", cell_radius, 100.0, "m")
+        for end in ranges["speed_range"]:
+            _in_range(end, "speed_range", 0.0, MAX_SPEED, "m/s")
+        if ranges["work_duration_range"][0] < 8.0:
+            raise ValueError(f"work_duration_range must start at 8 s or later, got {work_duration_range!r}")
+        bearings = rng.uniform(*ranges["start_bearing_range"], size=2)
+        start, exit = ((start_radius * math.cos(b), start_radius * math.sin(b)) for b in bearings)
+        work = (rng.uniform(*ranges["work_x_range"]), rng.uniform(*ranges["work_y_range"]))
+        heading = rng.uniform(*ranges["work_heading_range"])
+        enter = rng.uniform(*ranges["enter_time_range"])
+        duration = rng.uniform(*ranges["work_duration_range"])
+        speed = rng.uniform(*ranges["speed_range"])
+        super().__init__(start=start, work_position=work, work_heading=heading, exit=exit, enter_time=enter,
+                         leave_time=enter + duration, speed=speed, cell_radius=cell_radius)
+
+
 class ReachIntoWorkspace(Script):
     """Stands at ``position`` and reaches with one arm toward ``target`` and back.
 
@@ -366,6 +411,7 @@ class RandomWalk(Script):
 SCRIPTS: dict[str, type[Script]] = {
     "static": Static,
     "walk_in_and_leave": WalkInAndLeave,
+    "varied_walk_in": VariedWalkIn,
     "reach_into_workspace": ReachIntoWorkspace,
     "random_walk": RandomWalk,
 }
