@@ -254,6 +254,19 @@ ABSENT = dict(human_script="static", human_params={"position": (1.2, -3.5), "hea
 """The human standing where the walk-in script starts, 3.7 m from the base, outside the cell."""
 
 
+def test_firas_acts_in_the_human_cell():
+    """FIRAS with its IRB-140 defaults (rho_0 = 0.4 m, eta = 100) is not PD: on the cycle's
+    seed 1 PD runs into the operator (kN), FIRAS keeps > 2 cm farther and never touches them."""
+    from dfgym import policy_specs
+    from dfgym.evaluation import EpisodeTask, run_episode
+
+    pd, firas = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 1)).metrics
+                 for name in ("pd", "firas"))
+    assert pd["peak_force_human"] > 1000.0
+    assert firas["peak_force_human"] == 0.0 and firas["peak_force_environment"] == 0.0
+    assert firas["min_distance"] > pd["min_distance"] + 0.02
+
+
 def cycle_rollout(**kwargs) -> dict:
     """Section 6's experiment (its fixed operator) unless ``kwargs`` say otherwise."""
     env = gym.make("dfgym/IRB140Cycle-v0", **{"human_script": "walk_in_and_leave", **kwargs})

@@ -338,6 +338,60 @@ def test_firas_command_is_eq17_by_quadrature():
     assert active >= 2  # the repulsion was tested, not only the attraction
 
 
+def test_firas_gain_and_threshold_from_an_influence_distance():
+    """eta scales U_rep and its gradient; SDF_t from rho_0 is the median SDF at points rho_0 from
+    the wire model at home, recomputed here with scipy's quadrature of eq 1 on the planar arm;
+    it falls with rho_0; the planar default stays section 4's SDF_t = 5, eta = 1."""
+    from dfgym.policies.firas import influence_threshold
+    from dfgym.robots import ROBOTS
+
+    env = fake_env(PLANAR, "torque")
+    default = FirasController.from_env(env)
+    assert (default.sdf_threshold, default.repulsion_gain, default.influence_distance) == (5.0, 1.0, None)
+    rng = np.random.default_rng(3)
+    q, qd, goal, _ = random_planar_state(rng)
+    a, b, _, _ = planar_segments(q)[0]
+    pts = np.c_[np.array([(a + b) / 2 + 0.15 * np.array([a[1] - b[1], b[0] - a[0]])] * 3), np.zeros(3)]
+    obs = dict(q=q, qd=qd, goal=goal, points=pts)
+    stronger = FirasController.from_env(env, repulsion_gain=3.0)
+    attraction = PDController.from_env(env)
+    np.testing.assert_allclose(stronger.command(obs) - attraction.command(obs),
+                               3.0 * (default.command(obs) - attraction.command(obs)), rtol=1e-12)
+    # SDF_t from rho_0, by quadrature at the planar home (ROBOTS' spec) over the same points
+    home = np.array(ROBOTS["planar2dof"].home)
+    rho = 0.3
+    segments = planar_segments(home)
+    values = []
+    for a, b, _, _ in segments:
+        axis = np.r_[b - a, 0.0]
+        normal = np.array([-axis[1], axis[0], 0.0]) / np.linalg.norm(axis)
+        for s in np.linspace(0.0, 1.0, 5):
+            for angle in np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False):
+                # the planar wire model lies in z = 0: the normal circle spans the in-plane normal and z
+                p = np.r_[a + s * (b - a), 0.0] + rho * (np.cos(angle) * normal + np.sin(angle) * np.array([0.0, 0.0, 1.0]))
+                if min(_point_segment(p, np.r_[u, 0.0], np.r_[v, 0.0]) for u, v, _, _ in segments) >= rho - 1e-9:
+                    values.append(sum(quad(lambda t: 1.0 / (DEFAULT_EPS + np.sum((p - np.r_[u + t * (v - u), 0.0]) ** 2)),
+                                           0.0, 1.0, epsabs=0.0, epsrel=1e-12)[0] for u, v, _, _ in segments))  # eq 1, 3
+    threshold = FirasController.from_env(env, influence_distance=rho).sdf_threshold
+    assert threshold == pytest.approx(float(np.median(values)), rel=1e-6)
+    model = PLANAR
+    params = DangerFieldParams(eps=DEFAULT_EPS)
+    values_at = [influence_threshold(model.name, model.urdf_path, model.ee_frame, params, r, (tuple(home),))
+                 for r in (0.1, 0.3, 0.6)]
+    assert values_at[0] > values_at[1] > values_at[2]
+    with pytest.raises(ValueError, match="not both"):
+        FirasController.from_env(env, sdf_threshold=5.0, influence_distance=0.3)
+    with pytest.raises(ValueError, match="influence_distance"):
+        FirasController.from_env(env, influence_distance=-0.3)
+    with pytest.raises(ValueError, match="repulsion_gain"):
+        FirasController.from_env(env, repulsion_gain=0.0)
+
+
+def _point_segment(p, a, b) -> float:
+    t = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    return float(np.linalg.norm(p - a - t * (b - a)))
+
+
 def test_pd_is_attractive_law_with_damping():
     rng = np.random.default_rng(8)
     policy = PDController.from_env(fake_env(PLANAR, "torque"), gamma=3.0, k_d=[2.0, 4.0])

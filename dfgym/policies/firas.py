@@ -1,57 +1,118 @@
 """The FIRAS artificial-potential baseline of eq 17, as a controller and as a planner (Fig. 3).
 
-    U_rep(q) = sum_j (SDF_j - SDF_t)^2 over the points with SDF_j >= SDF_t          (eq 17)
+    U_rep(q) = eta sum_j (SDF_j - SDF_t)^2 over the points with SDF_j >= SDF_t      (eq 17)
 
 added to the attractive gamma U of eq 18; the controller applies -grad(gamma U + U_rep)^T - K_D qd
 (+ g(q) on torque arms), and :func:`firas_descent` runs steepest descent on the same potential
-in configuration space.
+in configuration space. The repulsion gain eta is 1 in the paper. The threshold SDF_t is either
+given (section 4: 5) or derived from an influence distance rho_0 as in Khatib's FIRAS, whose
+repulsion acts within rho_0 of the obstacle: :func:`influence_threshold`.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from dfgym._checks import integer, positive
-from dfgym.danger_field import DangerFieldParams, field_of
+from dfgym.danger_field import DangerFieldParams, danger_field, field_of
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.planar_scenarios import FIRAS_SDF_THRESHOLD
 from dfgym.policies.attractive import attractive
 from dfgym.policies.base import Policy, paper_default
+from dfgym.robots import ROBOTS
 
 
-def repulsion(params: DangerFieldParams, kin: KinematicsResult, points: np.ndarray, sdf_threshold: float):
-    """U_rep of eq 17 and its gradient (n,) at the configuration of ``kin``."""
+def repulsion(params: DangerFieldParams, kin: KinematicsResult, points: np.ndarray, sdf_threshold: float,
+              gain: float = 1.0):
+    """U_rep of eq 17 (with repulsion gain ``gain``) and its gradient (n,) at the configuration of ``kin``."""
     if not len(points):
         return 0.0, np.zeros(kin.ja.shape[-1])
     field = field_of(params, kin, np.zeros(kin.ja.shape[-1]), points)
     excess = np.maximum(field.sdf - sdf_threshold, 0.0)
-    return float(excess @ excess), 2.0 * excess @ field.grad_sdf
+    return gain * float(excess @ excess), (2.0 * gain) * excess @ field.grad_sdf
+
+
+@functools.lru_cache(maxsize=32)
+def influence_threshold(name: str, urdf_path, ee_frame: str, params: DangerFieldParams, distance: float,
+                        configurations: tuple[tuple[float, ...], ...]) -> float:
+    """SDF_t of eq 17 for influence distance ``distance`` (rho_0, m, from the wire model): the
+    median SDF (eq 1, 3) the robot of ``RobotModel(name, urdf_path, ee_frame)`` induces at the
+    points rho_0 from its nearest segment, at ``configurations`` and, around each segment, 16
+    directions normal to it at 5 places along it. The field falls with distance, so the
+    repulsion acts within about rho_0 (earlier in a fold of the arm, later beside one link)."""
+    distance = positive("influence_distance", distance)
+    model = RobotModel(name, urdf_path, ee_frame)
+    kins = [model.kinematics(np.array(q, dtype=np.float64)) for q in configurations]
+    a, b, ja, jb = (np.stack([getattr(k, name) for k in kins]) for name in ("a", "b", "ja", "jb"))
+    axis = b - a  # (B, L, 3)
+    unit = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+    helper = np.where(np.abs(unit[..., 2:3]) < 0.9, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
+    e1 = np.cross(unit, helper)
+    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
+    e2 = np.cross(unit, e1)
+    angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+    normals = np.cos(angles)[:, None, None, None] * e1 + np.sin(angles)[:, None, None, None] * e2  # (16, B, L, 3)
+    along = np.linspace(0.0, 1.0, 5)[:, None, None, None, None]
+    points = a + along * axis + distance * normals[None]  # (5, 16, B, L, 3)
+    points = np.moveaxis(points, 2, 0).reshape(len(kins), -1, 3)  # (B, m, 3)
+    field = danger_field(params, a, b, ja, jb, np.zeros((len(kins), model.nq)), points)
+    # distance of every point to every segment of its configuration: keep those rho_0 from the nearest
+    rel = points[:, :, None, :] - a[:, None]  # (B, m, L, 3)
+    s = np.clip(np.einsum("bmlx,blx->bml", rel, axis) / np.einsum("blx,blx->bl", axis, axis)[:, None], 0.0, 1.0)
+    nearest = np.linalg.norm(rel - s[..., None] * axis[:, None], axis=-1).min(axis=-1)
+    return float(np.median(field.sdf[nearest >= distance - 1e-9]))
 
 
 class FirasController(Policy):
     """-grad(gamma U + U_rep)^T - K_D qd (+ g(q) on torque arms); acceleration reference otherwise.
 
-    ``sdf_threshold`` is SDF_t of eq 17 (default 5, section 4). :meth:`storage` adds U_rep.
+    ``repulsion_gain`` is eta of eq 17; its threshold SDF_t is ``sdf_threshold`` or, from an
+    ``influence_distance`` rho_0 (m), :func:`influence_threshold` at the robot's home
+    configuration (give at most one; defaults: the robot spec's, the planar arm's section 4's
+    SDF_t = 5). :meth:`storage` adds U_rep.
     """
 
     name = "firas"
     uses_points = True
 
     def __init__(self, robot_model, danger_field_params, action_scale, control_mode, *,
-                 sdf_threshold: float = FIRAS_SDF_THRESHOLD, **gains):
+                 sdf_threshold: float | None = None, influence_distance: float | None = None,
+                 repulsion_gain: float | None = None, **gains):
         super().__init__(robot_model, danger_field_params, action_scale, control_mode, **gains)
+        if sdf_threshold is not None and influence_distance is not None:
+            raise ValueError("give sdf_threshold or influence_distance, not both")
+        if sdf_threshold is None and influence_distance is None:
+            spec = ROBOTS.get(self.robot.name)
+            if spec is not None and "sdf_threshold" in spec.controller:
+                sdf_threshold = spec.controller["sdf_threshold"]
+            else:
+                influence_distance = self.paper_default("influence_distance", None)
+        #: rho_0 (m), or None where SDF_t was given
+        self.influence_distance = influence_distance
+        if sdf_threshold is None:
+            robot = self.robot
+            if robot.name not in ROBOTS:
+                raise ValueError(f"influence_distance needs robot {robot.name!r}'s spec (its home); pass sdf_threshold")
+            sdf_threshold = influence_threshold(robot.name, robot.urdf_path, robot.ee_frame, self.danger_field_params,
+                                                positive("influence_distance", influence_distance),
+                                                (tuple(ROBOTS[robot.name].home),))
         self.sdf_threshold = positive("sdf_threshold", sdf_threshold)
+        self.repulsion_gain = positive("repulsion_gain", self.paper_default("repulsion_gain", repulsion_gain))
+
+    def _repulsion(self, kin: KinematicsResult, obs):
+        return repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold, self.repulsion_gain)
 
     def _command(self, obs) -> np.ndarray:
         kin = self.robot.kinematics(obs["q"])
-        _, grad_rep = repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold)
+        _, grad_rep = self._repulsion(kin, obs)
         minus_grad = self.gamma * self._attractive(kin, obs["goal"]).minus_gradient - grad_rep
         return self._base_command(kin, obs, minus_grad)
 
     def _extra_potential(self, kin: KinematicsResult, obs) -> float:
-        return repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold)[0]
+        return self._repulsion(kin, obs)[0]
 
 
 @dataclass(frozen=True)

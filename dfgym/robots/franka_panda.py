@@ -65,6 +65,6 @@ SPEC = RobotSpec(
     home=HOME,
     eps=1.0,
     controller=dict(gamma=100.0, k_d=(5.0, 5.0, 5.0, 5.0, 0.5, 0.5, 0.125), k_p=0.5, k_o=0.02, zeta=0.1,
-                    alpha=FieldGain(0.05), beta=FieldGain(0.05)),
+                    alpha=FieldGain(0.05), beta=FieldGain(0.05), influence_distance=0.5, repulsion_gain=1000.0),
     human_cell=HUMAN_CELL,
 )

@@ -54,9 +54,10 @@ SPEC = RobotSpec(
     physics_dt=0.004,
     substeps=1,
     home=CYCLE_START,
-    eps=1.0,
+    eps=0.5,
     action_scale=(ACCELERATION_SCALE,) * 6,
-    controller=dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5)),
+    controller=dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5),
+                    influence_distance=0.4, repulsion_gain=100.0),
     sensor_link="link6",
     human_cell=HUMAN_CELL,
     reach=1.0,  # the v0 ids' observation space (the model's bound, RobotModel.reach, is 1.18 m)

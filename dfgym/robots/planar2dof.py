@@ -4,7 +4,7 @@ Control period 4 ms (two 2 ms physics steps); the action is the joint torque nor
 the URDF's effort limits (50 N m). Controller defaults: section 4.
 """
 
-from dfgym.planar_scenarios import DEFAULT_EPS
+from dfgym.planar_scenarios import DEFAULT_EPS, FIRAS_SDF_THRESHOLD
 from dfgym.robots.spec import RobotSpec
 
 SPEC = RobotSpec(
@@ -16,5 +16,6 @@ SPEC = RobotSpec(
     substeps=2,
     home=(0.0, 0.0),
     eps=DEFAULT_EPS,
-    controller=dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0),
+    controller=dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0, sdf_threshold=FIRAS_SDF_THRESHOLD,
+                    repulsion_gain=1.0),
 )
