@@ -19,10 +19,15 @@ DEFAULT_CYCLE_EPISODES = 2
 """Fewer default seeds on the cycle ids, whose episodes are long (up to 60 s), so that the default
 benchmark stays short on 2 cores. Episodes are never shortened."""
 
+DEFAULT_BANK_EPISODES = 20
+"""More default seeds on the ids that draw a scenario per seed (PlanarRandom-v1): their success
+and contact rates are the result."""
+
 EVAL_HELP = """\
 Run policies on dfgym envs over seeds and print one table per env (policies as rows).
 Without options: every env id x every shipped controller (and random) x seeds 0..{n}
-(the cycles, whose episodes are long: seeds 0..1), plus each
+(the cycles, whose episodes are long: seeds 0..1; PlanarRandom-v1, a scenario per seed:
+seeds 0..19), plus each
 shipped RL agent on the env it was trained on, full-length episodes (up to 60 s each).
 
 Policies: a built-in name, a shipped agent's name, a `dfgym train` output DIR, or
@@ -276,6 +281,10 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
         if default_seeds and gym.spec(env_id).kwargs.get("task") == "cycle":
             env_seeds = seeds[:DEFAULT_CYCLE_EPISODES]
             note = f"{env_id}: seeds {_list(env_seeds)} only by default (long episodes; --episodes N for more)"
+            notes += [note] if note not in notes else []
+        elif default_seeds and gym.spec(env_id).kwargs.get("bank") is not None:
+            env_seeds = list(range(DEFAULT_BANK_EPISODES))
+            note = f"{env_id}: seeds {_list(env_seeds)} by default (a scenario per seed: rates need many)"
             notes += [note] if note not in notes else []
         for i, seed in enumerate(env_seeds):
             video = str(args.out / "videos") if args.video and i == 0 else None

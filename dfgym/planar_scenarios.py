@@ -6,15 +6,21 @@ posts (the physical obstacles; their centres are the danger-field points) for th
 is arranged so that steepest descent on the FIRAS potential of eq 17 stops in a local minimum
 between start and goal while the passivity controller of eq 9 reaches the goal; the evidence
 (and the choice of :data:`DEFAULT_EPS`) is printed by ``scripts/design_planar_scenario.py``.
+:func:`draw_concave_scenario` draws scenarios of the same kind; :func:`bank_scenarios` reads the
+shipped bank of drawn scenarios in which FIRAS descent was verified trapped
+(``scripts/build_planar_bank.py``), split into disjoint training and held-out parts.
 """
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from dfgym._assets import asset_path
 from dfgym.distances import capsules_distance
 
 LINK_LENGTH = 1.0
@@ -171,3 +177,64 @@ no trap; for 1e-3 <= eps <= 0.1 FIRAS is trapped (error 0.20 m at 0.1 to 0.38 m 
 passivity controller reaches the goal with the same 8.0-8.2 cm clearance, but the DDF damping
 grows as eps falls, so the time to 2 cm grows from 48 s (0.1) to 65 s (1e-3). 0.1 is the
 largest eps that keeps the trap, hence the fastest convergence."""
+
+
+POST_RADIUS = 0.068
+"""Radius (m) of the nominal scenario's posts, and of every drawn one's."""
+
+
+def draw_concave_scenario(rng: np.random.Generator) -> PlanarScenario | None:
+    """Three posts of :data:`POST_RADIUS` on an arc between the start's end effector and the
+    goal, concave towards the start (the arm coming from the start meets its hollow), as in
+    :data:`NOMINAL_PLANAR`; None where the draw is not a valid :class:`PlanarScenario`.
+
+    Draws, in this order: start_q uniform within 0.3 rad of the joint limits; the goal 0.8-1.3 m
+    (uniform) from the start's end effector in a uniform direction (the nominal: 1.19 m); the
+    arc's middle post at a fraction uniform in [0.35, 0.65] of the way from that end effector to
+    the goal, the arc's radius uniform in [0.2, 0.4] m and the surface gap between neighbouring
+    posts uniform in [0, 2] cm. None also where the straight way from the end effector to the
+    goal crosses the negative x axis: joint 1 stops at +-pi, so the arm would have to turn the
+    long way round (a trap of the joint limit, not of the posts).
+    """
+    (lo1, hi1), (lo2, hi2) = Q_LIMITS
+    q = (rng.uniform(lo1 + 0.3, hi1 - 0.3), rng.uniform(lo2 + 0.3, hi2 - 0.3))
+    tip = np.array([math.cos(q[0]) + math.cos(q[0] + q[1]), math.sin(q[0]) + math.sin(q[0] + q[1])]) * LINK_LENGTH
+    length, direction = rng.uniform(0.8, 1.3), rng.uniform(-math.pi, math.pi)
+    way = length * np.array([math.cos(direction), math.sin(direction)])
+    goal = tip + way
+    fraction, arc, gap = rng.uniform(0.35, 0.65), rng.uniform(0.2, 0.4), rng.uniform(0.0, 0.02)
+    if tip[1] * goal[1] <= 0.0 and way[1] != 0.0 and tip[0] - tip[1] * way[0] / way[1] < 0.0:
+        return None  # the way crosses y = 0 at x < 0
+    d = way / length
+    n = np.array([-d[1], d[0]])
+    centre = tip + fraction * way - arc * d  # the hollow faces the start: the outer posts lean back
+    spread = 2.0 * math.asin((2.0 * POST_RADIUS + gap) / (2.0 * arc))
+    posts = [centre + arc * (math.cos(phi) * d + math.sin(phi) * n) for phi in (-spread, 0.0, spread)]
+    try:
+        return PlanarScenario(start_q=q, goal=tuple(goal), obstacles=tuple((*p, POST_RADIUS) for p in posts))
+    except ValueError:
+        return None
+
+
+BANK_ASSET = "planar_random_bank.json"
+"""The shipped bank of :func:`bank_scenarios` (an asset, written by scripts/build_planar_bank.py)."""
+BANK_SPLITS = ("train", "heldout")
+
+
+@functools.cache
+def bank_scenarios(split: str) -> tuple[PlanarScenario, ...]:
+    """The ``split`` (``"train"`` or ``"heldout"``) part of the shipped bank: drawn scenarios
+    in which FIRAS steepest descent was verified trapped. ValueError naming the file if it is
+    not a valid bank."""
+    if split not in BANK_SPLITS:
+        raise ValueError(f"bank must be one of {BANK_SPLITS}, got {split!r}")
+    path = asset_path(BANK_ASSET)
+    try:
+        entries = json.loads(path.read_text())[split]
+        scenarios = tuple(PlanarScenario(start_q=tuple(e["start_q"]), goal=tuple(e["goal"]),
+                                         obstacles=tuple(tuple(o) for o in e["obstacles"])) for e in entries)
+    except (ValueError, KeyError, TypeError) as error:
+        raise ValueError(f"{path}: not a valid scenario bank ({type(error).__name__}: {error})") from None
+    if not scenarios or any(len(s.obstacles) != 3 or {o[2] for o in s.obstacles} != {POST_RADIUS} for s in scenarios):
+        raise ValueError(f"{path}: the {split!r} part must hold scenarios of three posts of radius {POST_RADIUS}")
+    return scenarios

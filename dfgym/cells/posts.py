@@ -2,7 +2,10 @@
 
 The posts are those of a :class:`dfgym.planar_scenarios.PlanarScenario`, whose start and goal the
 :class:`dfgym.tasks.reach_point.ReachPoint` task uses: each episode perturbs the scenario
-(``perturb``, within its ``start_noise`` and ``goal_noise``) into :attr:`PostsCell.episode`.
+(``perturb``, within its ``start_noise`` and ``goal_noise``) into :attr:`PostsCell.episode`, or,
+with ``bank`` (``"train"`` or ``"heldout"``), draws it from that part of the shipped bank of
+concave scenarios in which FIRAS descent is trapped (:func:`dfgym.planar_scenarios.bank_scenarios`)
+and moves the posts there.
 Moving posts (``moving=True``) follow a seeded smooth path each (a sum of two sinusoids along
 random horizontal directions, starting at the nominal place, at most ``MOVING_AMPLITUDE`` m
 from it and at most ``MOVING_SPEED`` m/s fast), the setting of section 3.4.
@@ -13,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from dfgym.cells.base import Cell
-from dfgym.planar_scenarios import NOMINAL_PLANAR, PlanarScenario
+from dfgym.planar_scenarios import NOMINAL_PLANAR, PlanarScenario, bank_scenarios
 
 MOVING_AMPLITUDE = 0.1
 MOVING_SPEED = 0.2
@@ -22,14 +25,21 @@ OBSTACLE_HEIGHT = 0.2
 
 
 class PostsCell(Cell):
-    """The posts of ``scenario``; ``perturb``: draw each episode's start and goal."""
+    """The posts of ``scenario``; ``perturb``: draw each episode's start and goal; ``bank``: draw
+    each episode's scenario from that part of the bank instead (``scenario`` and ``perturb`` are
+    then ignored)."""
 
     camera = dict(target=(0.0, 0.0, 0.0), distance=4.6, yaw=0.0, pitch=-89.0)
 
     def __init__(self, scenario: PlanarScenario = NOMINAL_PLANAR, perturb: bool = True,
-                 moving: bool = False) -> None:
+                 moving: bool = False, bank: str | None = None) -> None:
         if not isinstance(scenario, PlanarScenario):
             raise ValueError(f"scenario must be a PlanarScenario, got {type(scenario).__name__}")
+        self.bank = None if bank is None else bank_scenarios(bank)
+        if self.bank is not None:
+            if moving:
+                raise ValueError("bank: the bank's posts do not move (moving=True)")
+            scenario = self.bank[0]
         self.scenario = self.episode = scenario
         self.perturb = bool(perturb)
         self.moving = bool(moving)
@@ -56,6 +66,13 @@ class PostsCell(Cell):
         world.create_marker(2.5, (0.0, 0.0, -2.6), rgba=(0.85, 0.85, 0.85, 1.0))  # ground, visual only
 
     def begin_episode(self, rng) -> None:
+        if self.bank is not None:
+            self.episode = self.bank[int(rng.integers(len(self.bank)))]
+            self._centres[:] = self.episode.points
+            for body, point in zip(self.posts, self._centres):
+                self._world.move(body, point)
+            self._place(self._centres)
+            return
         self.episode = self.scenario.perturbed(rng) if self.perturb else self.scenario
         if self.moving:
             m = len(self._centres)

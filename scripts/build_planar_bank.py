@@ -1,0 +1,105 @@
+"""Build the bank of PlanarRandom-v1: drawn concave scenarios in which FIRAS descent is trapped.
+
+    python scripts/build_planar_bank.py [--train 200] [--heldout 50] [--seed 0] [--out assets/planar_random_bank.json]
+
+Draws :func:`dfgym.planar_scenarios.draw_concave_scenario` from ``np.random.default_rng(seed)``
+and keeps a draw when
+- its goal has a configuration clear of the posts (two-link inverse kinematics, elbow up or
+  down, link surfaces more than 2 cm from the posts' surfaces) that a contact-free path joins to
+  the start (8-connected cells of a GRID x GRID grid over the joint limits whose configurations
+  clear the posts by more than 1 cm; scipy.ndimage.label), and
+- steepest descent on the FIRAS potential (:func:`dfgym.policies.firas_descent`, eq 17 with
+  SDF_t = 5 at DEFAULT_EPS, section 4's gains) from the start is trapped: it stops at a stationary
+  point (gradient norm < 1e-3) more than 10 cm from the goal.
+The first ``--train`` kept draws are the training part, the next ``--heldout`` the held-out part
+(disjoint by construction). Each entry stores its FIRAS end error and gradient norm; the file
+records the seed, the draws tried and the criteria. Prints the acceptance counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+from dfgym.danger_field import DangerFieldParams
+from dfgym.models import load_robot
+from dfgym.planar_scenarios import DEFAULT_EPS, LINK_LENGTH, Q_LIMITS, draw_concave_scenario, link_surface_distance
+from dfgym.policies import firas_descent
+
+TRAP_ERROR, TRAP_GRADIENT, GOAL_CLEARANCE, PATH_CLEARANCE, GRID = 0.1, 1e-3, 0.02, 0.01, 120
+AXES = [np.linspace(low, high, GRID) for low, high in Q_LIMITS]
+ROBOT = load_robot("planar2dof")
+
+
+def goal_configurations(goal) -> list[tuple[float, float]]:
+    """Both two-link inverse-kinematics solutions (elbow up and down) of the end-effector goal."""
+    x, y = goal
+    c2 = (x * x + y * y - 2.0 * LINK_LENGTH**2) / (2.0 * LINK_LENGTH**2)
+    if abs(c2) > 1.0:
+        return []
+    solutions = []
+    for q2 in (math.acos(c2), -math.acos(c2)):
+        q1 = math.atan2(y, x) - math.atan2(LINK_LENGTH * math.sin(q2), LINK_LENGTH * (1.0 + math.cos(q2)))
+        solutions.append((q1, q2))
+    return solutions
+
+
+def reachable_goal(scenario) -> bool:
+    """Whether a goal configuration clear by GOAL_CLEARANCE lies in the start's free component."""
+    free = np.array([[link_surface_distance((q1, q2), scenario.obstacles) > PATH_CLEARANCE for q2 in AXES[1]]
+                     for q1 in AXES[0]])
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+
+    def cell(q):
+        return tuple(int(np.abs(axis - value).argmin()) for axis, value in zip(AXES, q))
+
+    start = labels[cell(scenario.start_q)]
+    return start > 0 and any(link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE and labels[cell(q)] == start
+                             for q in goal_configurations(scenario.goal))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--train", type=int, default=200)
+    parser.add_argument("--heldout", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "assets" / "planar_random_bank.json")
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    params = DangerFieldParams(eps=DEFAULT_EPS)
+    kept, draws, invalid, blocked, free = [], 0, 0, 0, 0
+    while len(kept) < args.train + args.heldout:
+        draws += 1
+        scenario = draw_concave_scenario(rng)
+        if scenario is None:
+            invalid += 1
+            continue
+        if not reachable_goal(scenario):
+            blocked += 1
+            continue
+        descent = firas_descent(ROBOT, scenario.goal, scenario.points, scenario.start_q, params)
+        if not (descent.error > TRAP_ERROR and descent.gradient_norm < TRAP_GRADIENT):
+            free += 1
+            continue
+        kept.append({"start_q": list(scenario.start_q), "goal": list(scenario.goal),
+                     "obstacles": [list(o) for o in scenario.obstacles],
+                     "firas_error": descent.error, "firas_gradient_norm": descent.gradient_norm})
+    bank = {
+        "seed": args.seed, "draws": draws, "eps": DEFAULT_EPS, "sdf_threshold": 5.0,
+        "criteria": f"a goal configuration clear by > {GOAL_CLEARANCE} m joined to the start by a path "
+                    f"clear by > {PATH_CLEARANCE} m ({GRID} x {GRID} grid); FIRAS descent stationary "
+                    f"(gradient < {TRAP_GRADIENT}) more than {TRAP_ERROR} m from the goal",
+        "train": kept[: args.train], "heldout": kept[args.train:],
+    }
+    args.out.write_text(json.dumps(bank, indent=1) + "\n")
+    print(f"{draws} draws: {invalid} invalid, {blocked} with no contact-free way to the goal, {free} where FIRAS reaches "
+          f"or is not stationary, {len(kept)} kept ({args.train} train, {args.heldout} held-out) -> {args.out}")
+
+
+if __name__ == "__main__":
+    main()
