@@ -188,7 +188,7 @@ def draw_concave_scenario(rng: np.random.Generator) -> PlanarScenario | None:
     goal, concave towards the start (the arm coming from the start meets its hollow), as in
     :data:`NOMINAL_PLANAR`; None where the draw is not a valid :class:`PlanarScenario`.
 
-    Draws, in this order: start_q uniform within 0.3 rad of the joint limits; the goal 0.8-1.3 m
+    Draws, in this order: start_q uniform at least 0.3 rad inside the joint limits; the goal 0.8-1.3 m
     (uniform) from the start's end effector in a uniform direction (the nominal: 1.19 m); the
     arc's middle post at a fraction uniform in [0.35, 0.65] of the way from that end effector to
     the goal, the arc's radius uniform in [0.2, 0.4] m and the surface gap between neighbouring
@@ -221,13 +221,17 @@ BANK_ASSET = "planar_random_bank.json"
 BANK_SPLITS = ("train", "heldout")
 
 
-@functools.cache
 def bank_scenarios(split: str) -> tuple[PlanarScenario, ...]:
     """The ``split`` (``"train"`` or ``"heldout"``) part of the shipped bank: drawn scenarios
     in which FIRAS steepest descent was verified trapped. ValueError naming the file if it is
     not a valid bank."""
-    if split not in BANK_SPLITS:
+    if not isinstance(split, str) or split not in BANK_SPLITS:
         raise ValueError(f"bank must be one of {BANK_SPLITS}, got {split!r}")
+    return _read_bank(split)
+
+
+@functools.cache
+def _read_bank(split: str) -> tuple[PlanarScenario, ...]:
     path = asset_path(BANK_ASSET)
     try:
         entries = json.loads(path.read_text())[split]

@@ -37,7 +37,8 @@ ROBOT = load_robot("planar2dof")
 
 
 def goal_configurations(goal) -> list[tuple[float, float]]:
-    """Both two-link inverse-kinematics solutions (elbow up and down) of the end-effector goal."""
+    """The two-link inverse-kinematics solutions (elbow up and down) of the end-effector goal
+    within the joint limits (q1 wrapped into [-pi, pi])."""
     x, y = goal
     c2 = (x * x + y * y - 2.0 * LINK_LENGTH**2) / (2.0 * LINK_LENGTH**2)
     if abs(c2) > 1.0:
@@ -45,7 +46,9 @@ def goal_configurations(goal) -> list[tuple[float, float]]:
     solutions = []
     for q2 in (math.acos(c2), -math.acos(c2)):
         q1 = math.atan2(y, x) - math.atan2(LINK_LENGTH * math.sin(q2), LINK_LENGTH * (1.0 + math.cos(q2)))
-        solutions.append((q1, q2))
+        q1 = math.remainder(q1, 2.0 * math.pi)
+        if all(low <= value <= high for (low, high), value in zip(Q_LIMITS, (q1, q2))):
+            solutions.append((q1, q2))
     return solutions
 
 

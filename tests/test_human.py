@@ -348,6 +348,7 @@ def test_registry_and_bad_parameters():
         ("varied_walk_in", {"enter_time_range": (9.0, 5.0)}, "enter_time_range"),
         ("varied_walk_in", {"start_radius": 1.5}, "start_radius"),
         ("varied_walk_in", {"work_duration_range": (2.0, 20.0)}, "work_duration_range"),
+        ("varied_walk_in", {"speed_range": (0.2, 1.0)}, "work_duration_range"),  # 2 (2 / 0.2 + 0.5) + 2 = 23 s > 20 s
         ("varied_walk_in", {"work_x_range": (3.0, 3.5)}, "work_position"),
     ]
     for name, params, word in bad:

@@ -145,12 +145,14 @@ def test_bad_bank_arguments_and_files(tmp_path, monkeypatch):
     corrupt = tmp_path / "bank.json"
     corrupt.write_text('{"train": [{"start_q": [0.0]}]}')
     monkeypatch.setattr(planar_scenarios, "asset_path", lambda name: corrupt)
-    planar_scenarios.bank_scenarios.cache_clear()
+    planar_scenarios._read_bank.cache_clear()
     try:
         with pytest.raises(ValueError, match="not a valid scenario bank"):
             planar_scenarios.bank_scenarios("train")
     finally:
-        planar_scenarios.bank_scenarios.cache_clear()
+        planar_scenarios._read_bank.cache_clear()
+    with pytest.raises(ValueError, match="bank"):
+        planar_scenarios.bank_scenarios(["train"])
 
 
 def test_drawn_scenarios_are_concave_towards_the_start():

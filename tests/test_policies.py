@@ -387,6 +387,32 @@ def test_firas_gain_and_threshold_from_an_influence_distance():
         FirasController.from_env(env, repulsion_gain=0.0)
 
 
+def test_held_damping_outside_the_stable_range_is_refused():
+    """Torque arms: K_D held over control_dt must keep dt max eig(B^-1 K_D) < 2 (else one step of
+    B qdd = -K_D qd overshoots: |1 - dt lambda| > 1). The Panda's former gains (4.2 at 1 ms, the
+    flailing of docs/measurements.md) and a stiff planar K_D are refused, naming k_d; the same
+    planar K_D passes where the explicit step, recomputed here, is a contraction."""
+    import gymnasium as gym
+
+    import dfgym  # noqa: F401
+
+    panda = gym.make("dfgym/FrankaReach-v1")
+    with pytest.raises(ValueError, match=r"k_d: .* reaches 4\.2"):
+        PDController.from_env(panda, k_d=(20.0, 20.0, 20.0, 20.0, 2.0, 2.0, 0.5))
+    PDController.from_env(panda)  # the shipped gains pass
+    panda.close()
+    env = fake_env(PLANAR, "torque")
+    with pytest.raises(ValueError, match="k_d"):
+        PDController.from_env(env, k_d=400.0)
+    rng = np.random.default_rng(0)
+    worst = max(np.abs(np.linalg.eigvals(np.eye(2) - 0.004 * np.linalg.solve(PLANAR.mass_matrix(q), 20.0 * np.eye(2)))).max()
+                for q in rng.uniform(PLANAR.q_lower, PLANAR.q_upper, (200, 2)))
+    assert worst < 1.0
+    PDController.from_env(env, k_d=20.0)
+    PDController(PLANAR, DangerFieldParams(eps=DEFAULT_EPS), env.unwrapped.contract.action_scale, "torque",
+                 k_d=400.0, control_dt=None)  # the continuous-time law: nothing is held
+
+
 def _point_segment(p, a, b) -> float:
     t = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
     return float(np.linalg.norm(p - a - t * (b - a)))

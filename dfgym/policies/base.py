@@ -100,6 +100,8 @@ class Policy:
         self.zeta = positive("zeta", self.paper_default("zeta", zeta))
         #: the period (s) the command is held for, or None: the continuous-time law
         self.control_dt = None if control_dt is None else positive("control_dt", control_dt)
+        if control_mode == "torque" and self.control_dt is not None:
+            _check_held_damping(robot_model, self.k_d, self.control_dt)
         # the observation keys this policy reads
         self._keys = ("q", "qd", "goal") + (("points",) if self.uses_points else ()) + (
             ("wrench",) if self.uses_wrench and control_mode == "acceleration" else ())
@@ -212,6 +214,25 @@ class Policy:
 
     def _command(self, obs) -> np.ndarray:
         raise NotImplementedError
+
+
+HELD_DAMPING_LIMIT = 2.0
+"""A torque -K_D qd held over dt damps the joints only while dt max eig(B(q)^-1 K_D) < 2: one
+explicit step of B qdd = -K_D qd multiplies qd by 1 - dt lambda, which alternates in sign above
+1 and grows in size above 2, where the damping itself pumps energy."""
+DAMPING_SAMPLES = 512
+"""Configurations, uniform in the joint limits (seed 0), at which :data:`HELD_DAMPING_LIMIT` is checked."""
+
+
+def _check_held_damping(robot: RobotModel, k_d: np.ndarray, dt: float) -> None:
+    """ValueError naming k_d if dt max eig(B(q)^-1 K_D) >= HELD_DAMPING_LIMIT at some sampled q."""
+    rng = np.random.default_rng(0)
+    worst = max(float(np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(q), k_d)).real.max())
+                for q in rng.uniform(robot.q_lower, robot.q_upper, (DAMPING_SAMPLES, robot.nq)))
+    if dt * worst >= HELD_DAMPING_LIMIT:
+        raise ValueError(f"k_d: held for control_dt = {dt} s, dt max eig(B(q)^-1 K_D) reaches {dt * worst:.2f} "
+                         f">= {HELD_DAMPING_LIMIT} on {robot.name!r} (over {DAMPING_SAMPLES} configurations): the "
+                         f"damping would be unstable; lower k_d or control_dt")
 
 
 def _quaternion_norm_error(goal: np.ndarray) -> float:

@@ -3,8 +3,8 @@
     U_rep(q) = eta sum_j (SDF_j - SDF_t)^2 over the points with SDF_j >= SDF_t      (eq 17)
 
 added to the attractive gamma U of eq 18; the controller applies -grad(gamma U + U_rep)^T - K_D qd
-(+ g(q) on torque arms), and :func:`firas_descent` runs steepest descent on the same potential
-in configuration space. The repulsion gain eta is 1 in the paper. The threshold SDF_t is either
+(+ g(q) on torque arms), and :func:`firas_descent` runs steepest descent in configuration space
+on section 4's potential (eta = 1, SDF_t = ``sdf_threshold``, 5 by default: the planar case). The repulsion gain eta is 1 in the paper. The threshold SDF_t is either
 given (section 4: 5) or derived from an influence distance rho_0 as in Khatib's FIRAS, whose
 repulsion acts within rho_0 of the obstacle: :func:`influence_threshold`.
 """

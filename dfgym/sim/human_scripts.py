@@ -42,6 +42,7 @@ _ARM = {"left": _I["left_shoulder_azimuth"], "right": _I["right_shoulder_azimuth
 _WORK_PITCH = 0.2
 _WORK_ARM = np.array(((-0.3, 0.15, 1.9, 0.0), (0.35, 0.12, 3.1, 1.0), (1.05, 0.15, 2.5, 2.0)))
 _WORK_BLEND = 1.0  # s to raise the arms to the work posture, and to lower them
+_RAMP = 0.5  # s of speed ramp at each end of a walk
 
 # pose indices as plain ints for the kernels
 _PITCH, _LEFT_ARM, _RIGHT_ARM = _I["torso_pitch"], _ARM["left"], _ARM["right"]
@@ -235,7 +236,7 @@ class WalkInAndLeave(Script):
     def __init__(self, start: Sequence[float] = (1.2, -3.5),
                  work_position: Sequence[float] = WORK_POSITION, work_heading: float = math.pi,
                  exit: Sequence[float] | None = None, enter_time: float = 7.0,
-                 leave_time: float = 33.0, speed: float = _NOMINAL_SPEED, ramp: float = 0.5,
+                 leave_time: float = 33.0, speed: float = _NOMINAL_SPEED, ramp: float = _RAMP,
                  cell_radius: float = CELL_RADIUS) -> None:
         self._start = _point(start, "start", 2)
         self._work = _point(work_position, "work_position", 2)
@@ -284,7 +285,9 @@ class VariedWalkIn(WalkInAndLeave):
     (bearing -1.24 rad, radius 3.7 m, work at (1.2, -0.1) facing pi, enters at 7 s, works
     26 s, 1.3 m/s): bearings +-0.28 rad, work position +-0.1 m in x and +-0.2 m in y, heading
     +-0.35 rad, enters at 5-10 s, works 20-28 s, walks at 1.0-1.6 m/s. ``start_radius`` must
-    exceed ``cell_radius``, speeds lie in (0, 1.6] m/s, the work lasts at least 8 s.
+    exceed ``cell_radius``, speeds lie in (0, 1.6] m/s, and the shortest work duration must cover
+    the walks in and out at the slowest speed (2 (cell_radius / speed + 0.5 s) + 2 s), so that
+    every draw is a valid walk.
     """
 
     random = True
@@ -305,8 +308,12 @@ class VariedWalkIn(WalkInAndLeave):
         _in_range(start_radius, "start_radius", cell_radius, 100.0, "m")
         for end in ranges["speed_range"]:
             _in_range(end, "speed_range", 0.0, MAX_SPEED, "m/s")
-        if ranges["work_duration_range"][0] < 8.0:
-            raise ValueError(f"work_duration_range must start at 8 s or later, got {work_duration_range!r}")
+        # every draw must leave WalkInAndLeave its 2 blends of work: walking between the cell's
+        # boundary and the work spot takes at most cell_radius / speed + the ramp, each way
+        least = 2.0 * (cell_radius / ranges["speed_range"][0] + _RAMP) + 2.0 * _WORK_BLEND
+        if ranges["work_duration_range"][0] < least:
+            raise ValueError(f"work_duration_range must start at {least:.2f} s or later (the walk in and out at "
+                             f"the slowest speed, and 2 s of work), got {work_duration_range!r}")
         bearings = rng.uniform(*ranges["start_bearing_range"], size=2)
         start, exit = ((start_radius * math.cos(b), start_radius * math.sin(b)) for b in bearings)
         work = (rng.uniform(*ranges["work_x_range"]), rng.uniform(*ranges["work_y_range"]))
@@ -430,8 +437,8 @@ def register_script(name: str, cls: type[Script]) -> None:
 def make_script(name: str, rng: np.random.Generator | None = None, **params) -> Script:
     """The script ``name`` of SCRIPTS with keyword ``params``.
 
-    ``rng`` (the env's ``np_random``) is required by ``random_walk`` and ignored by the
-    deterministic scripts.
+    ``rng`` (the env's ``np_random``) is required by the random scripts (``random_walk``,
+    ``varied_walk_in``) and ignored by the deterministic ones.
     """
     if name not in SCRIPTS:
         raise ValueError(f"unknown script {name!r}; known scripts: {', '.join(SCRIPTS)}")
