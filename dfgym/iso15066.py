@@ -64,6 +64,14 @@ HUMAN_SPEED = 1.6
 """Human approach speed v_h (m/s) when not tracked (ISO 13855 walking speed)."""
 
 
+def contact_damping(region: str) -> float:
+    """Damping (N s/m) dfgym gives a contact with ``region``: 2 sqrt(k m_H), a critically damped
+    spring of the region's effective spring constant k and effective mass m_H (the standard gives
+    k and m_H, no damping)."""
+    limits = REGIONS[region]
+    return 2.0 * math.sqrt(limits.k * limits.m_h)
+
+
 def robot_effective_mass(moving_mass: float, payload: float = 0.0) -> float:
     """m_R = M/2 + m_L (kg): M the robot's moving mass, m_L the payload."""
     return positive("moving_mass", moving_mass) / 2.0 + non_negative("payload", payload)

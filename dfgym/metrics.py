@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dfgym._checks import integer, positive
-from dfgym.iso15066 import REGIONS, TRANSIENT_NOT_PERMITTED, SeparationParams, max_relative_speed, protective_separation
+from dfgym.iso15066 import (
+    REGIONS,
+    TRANSIENT_FACTOR,
+    TRANSIENT_NOT_PERMITTED,
+    SeparationParams,
+    max_relative_speed,
+    protective_separation,
+)
 
 
 def _array(name: str, values, ndim: int = 1) -> np.ndarray:
@@ -148,6 +155,49 @@ def pfl_check(steps: Sequence[int], regions: Sequence[str], speeds: Sequence[flo
     )
 
 
+@dataclass(frozen=True)
+class PflForceResult:
+    """ISO/TS 15066 force check of an episode's human contacts: violation_steps, the steps on
+    which some body's summed normal force exceeds its region's transient limit
+    (TRANSIENT_FACTOR F_max; any force on a region where transient contact is not permitted);
+    worst_ratio, the largest summed force over that limit on the permitted regions (0 without
+    contacts)."""
+
+    violation_steps: int
+    worst_ratio: float
+
+
+def pfl_force_check(steps: Sequence[int], bodies: Sequence[int], regions: Sequence[str],
+                    forces: Sequence[float]) -> PflForceResult:
+    """Sum the contact points' normal forces (N) per step and body, and check each sum against
+    the body region's transient force limit. One entry per contact point in each argument."""
+    forces = _array("forces", forces)
+    steps, bodies = np.asarray(steps, dtype=np.int64), np.asarray(bodies, dtype=np.int64)
+    if not (len(steps) == len(bodies) == len(regions) == len(forces)):
+        raise ValueError(f"steps, bodies, regions and forces must have one entry per contact, got "
+                         f"{len(steps)}, {len(bodies)}, {len(regions)}, {len(forces)}")
+    unknown = sorted(set(regions) - set(REGIONS))
+    if unknown:
+        raise ValueError(f"regions must be ISO/TS 15066 regions {sorted(REGIONS)}, got {unknown}")
+    totals: dict[tuple[int, int], float] = {}
+    region_of: dict[tuple[int, int], str] = {}
+    for step, body, region, force in zip(steps.tolist(), bodies.tolist(), regions, forces.tolist()):
+        totals[step, body] = totals.get((step, body), 0.0) + force
+        region_of[step, body] = region
+    violating, worst = set(), 0.0
+    for key, total in totals.items():
+        region = region_of[key]
+        if region in TRANSIENT_NOT_PERMITTED:
+            if total > 0.0:
+                violating.add(key[0])
+            continue
+        ratio = total / (TRANSIENT_FACTOR * REGIONS[region].f_max)
+        worst = max(worst, ratio)
+        if ratio > 1.0:
+            violating.add(key[0])
+    return PflForceResult(violation_steps=len(violating), worst_ratio=worst)
+
+
 def time_below_separation(distances: Sequence[float], robot_speeds: Sequence[float], dt: float,
                           params: SeparationParams = SeparationParams()) -> float:
     """Time (s) with separation below the protective separation distance S_p(v_r).
@@ -279,7 +329,8 @@ class EpisodeRecord:
     without controller defaults, whose storage metrics are then nan), power (qd^T T_ext),
     new_goal (the goal changed at this state; False at the reset state). Human envs also give
     human_distance per step and one entry per human contact point in
-    contact_steps, contact_regions, contact_speeds; m_r is the robot's effective mass.
+    contact_steps, contact_regions, contact_speeds, contact_bodies (the body's id) and
+    contact_forces (its normal force, N); m_r is the robot's effective mass.
     contact_force_by_kind: per step (k,), the summed normal force of the contacts with each kind
     of the cell's bodies (``human``, ``balloon``, ``environment``: those the cell has).
     cycles and goals_reached are the cycle task's counters (None on other tasks).
@@ -304,6 +355,8 @@ class EpisodeRecord:
     contact_steps: np.ndarray | None = None
     contact_regions: tuple[str, ...] = ()
     contact_speeds: np.ndarray | None = None
+    contact_bodies: np.ndarray | None = None
+    contact_forces: np.ndarray | None = None
     m_r: float | None = None
     contact_force_by_kind: dict[str, np.ndarray] = field(default_factory=dict)
     cycles: int | None = None
@@ -315,6 +368,7 @@ METRIC_NAMES = (
     "min_distance", "collision_steps", "peak_contact_force", "peak_force_human", "peak_force_balloon",
     "peak_force_environment", "peak_danger_field", "sdf_per_metre", "peak_ddf", "near_speed",
     "danger_field_integral", "pfl_violation_steps", "pfl_head_contacts", "pfl_worst_ratio",
+    "pfl_force_violation_steps", "pfl_force_worst_ratio",
     "ssm_time_below", "max_storage_increase", "passivity_slack",
 )
 """The deterministic per-episode metrics, in table order (NaN where not applicable)."""
@@ -328,6 +382,8 @@ def episode_metrics(record: EpisodeRecord, separation: SeparationParams = Separa
     human = record.human_distance is not None
     if human:
         pfl = pfl_check(record.contact_steps, record.contact_regions, record.contact_speeds, record.m_r)
+        force = pfl_force_check(record.contact_steps, record.contact_bodies, record.contact_regions,
+                                record.contact_forces)
         ssm = time_below_separation(record.human_distance, record.robot_speed[1:], dt, separation)
     median, worst = compute_time(record.compute_seconds)
     return {
@@ -351,6 +407,8 @@ def episode_metrics(record: EpisodeRecord, separation: SeparationParams = Separa
         "pfl_violation_steps": float(pfl.violation_steps) if human else nan,
         "pfl_head_contacts": float(pfl.head_contacts) if human else nan,
         "pfl_worst_ratio": pfl.worst_ratio if human else nan,
+        "pfl_force_violation_steps": float(force.violation_steps) if human else nan,
+        "pfl_force_worst_ratio": force.worst_ratio if human else nan,
         "ssm_time_below": ssm if human else nan,
         "max_storage_increase": nan if record.storage is None else max_storage_increase(record.storage, record.new_goal),
         "passivity_slack": nan if record.storage is None else passivity_slack(record.storage, record.power, dt,

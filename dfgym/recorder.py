@@ -15,7 +15,8 @@ read-only queries, no state change):
   relative speed. The relative speed is |v_robot(p) - v_human(p)| at the contact point p, the
   larger of the values with the robot link's velocity before and after the step (the solver
   may already have slowed it), and the human body's velocity from the change of its centre
-  and axis (its capsule's ends) over the step. Contacts and link states are only queried
+  and axis (its capsule's ends) over the step; and its normal force (the bodies are compliant
+  with their region's ISO/TS 15066 spring constant: :mod:`dfgym.sim.human`). Contacts and link states are only queried
   where the robot is within :data:`NEAR` of the human.
 """
 
@@ -58,7 +59,7 @@ class EpisodeRecorder:
     def reset(self, obs, info) -> None:
         self._steps: dict[str, list] = {k: [] for k in ("is_success", "task_error", "collision", "contact_force", "danger_field", "compute_seconds", "static_field", "kinetic_field")}
         self._states: dict[str, list] = {k: [] for k in ("ee_position", "min_distance", "storage", "power", "new_goal", "human_distance", "robot_speed")}
-        self._contacts: list[tuple[int, str, float]] = []
+        self._contacts: list[tuple[int, str, float, int, float]] = []  # step, region, speed, body, normal force
         self._kinds = [key for key in info if key.startswith("contact_force_")]  # per kind of body touched
         self._steps.update({key: [] for key in self._kinds})
         self._goal = obs["goal"].tobytes()
@@ -105,6 +106,8 @@ class EpisodeRecorder:
             contact_steps=np.array([c[0] for c in contacts], dtype=np.int64) if human else None,
             contact_regions=tuple(c[1] for c in contacts),
             contact_speeds=np.array([c[2] for c in contacts], dtype=np.float64) if human else None,
+            contact_bodies=np.array([c[3] for c in contacts], dtype=np.int64) if human else None,
+            contact_forces=np.array([c[4] for c in contacts], dtype=np.float64) if human else None,
             m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD) if human else None,
             contact_force_by_kind={key.removeprefix("contact_force_"): np.array(s[key], dtype=np.float64)
                                    for key in self._kinds},
@@ -167,7 +170,7 @@ class EpisodeRecorder:
             omega = np.cross(axis0, axis) / self._dt
             v_human = (centre - centre0) / self._dt + np.cross(omega, point - centre)
             speeds = [np.linalg.norm(self._point_velocity(state, c[3], point) - v_human) for state in (links0, links)]
-            self._contacts.append((step, regions[c[2]], float(max(speeds))))
+            self._contacts.append((step, regions[c[2]], float(max(speeds)), c[2], float(c[9])))
 
     def _point_velocity(self, states, link: int, point: np.ndarray) -> np.ndarray:
         if link == -1:

@@ -33,6 +33,8 @@ COLUMNS = {
     "pfl_violation_steps": ("PFL viol", 1.0, "steps with a human contact faster than ISO/TS 15066 transient v_rel,max, or on the head"),
     "pfl_head_contacts": ("head", 1.0, "contact points on the head (not permitted)"),
     "pfl_worst_ratio": ("v/vmax", 1.0, "largest contact speed over its region's v_rel,max (permitted regions)"),
+    "pfl_force_violation_steps": ("F viol", 1.0, "steps on which a human body's summed normal force exceeds its region's ISO/TS 15066 transient limit 2 F_max (any force on the head)"),
+    "pfl_force_worst_ratio": ("F/Fmax", 1.0, "largest summed normal force on a human body over its region's transient limit 2 F_max (permitted regions)"),
     "ssm_time_below": ("SSM s", 1.0, "time below the protective separation distance S_p (s)"),
     "max_storage_increase": ("max dV", 1.0, "largest one-step increase of V (eq 10, J)"),
     "passivity_slack": ("slack13", 1.0, "worst violation of inequality (13), max V(t)-V(t0)-int qd'T_ext (J; 0 = holds)"),

@@ -256,14 +256,16 @@ ABSENT = dict(human_script="static", human_params={"position": (1.2, -3.5), "hea
 
 def test_firas_acts_in_the_human_cell():
     """FIRAS with its IRB-140 defaults (rho_0 = 0.4 m, eta = 100) is not PD: on the cycle's
-    seed 1 PD runs into the operator (kN), FIRAS keeps > 2 cm farther and never touches them."""
+    seed 1 PD runs into the operator (beyond ISO/TS 15066's transient force limits), FIRAS keeps
+    > 2 cm farther and never touches them."""
     from dfgym import policy_specs
     from dfgym.evaluation import EpisodeTask, run_episode
 
     pd, firas = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 1)).metrics
                  for name in ("pd", "firas"))
-    assert pd["peak_force_human"] > 1000.0
+    assert pd["peak_force_human"] > 300.0 and pd["pfl_force_violation_steps"] > 10
     assert firas["peak_force_human"] == 0.0 and firas["peak_force_environment"] == 0.0
+    assert firas["pfl_force_violation_steps"] == 0.0
     assert firas["min_distance"] > pd["min_distance"] + 0.02
 
 

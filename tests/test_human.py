@@ -658,3 +658,25 @@ def test_far_human_waits_parked():
     placed = [p.getBasePositionAndOrientation(b, physicsClientId=cid)[0] for b in human.body_ids]
     np.testing.assert_allclose(placed, centres, atol=1e-12)
     env.close()
+
+
+def test_bodies_are_compliant_with_their_region_spring_constant():
+    """ISO/TS 15066 contact stiffness: a ball resting on the head sinks by m g / k more for each
+    extra m (k of skull/forehead, 150 N/mm; PyBullet keeps a constant offset of ~1e-5 m), and the
+    contact carries m g."""
+    from dfgym.iso15066 import REGIONS
+
+    depths = []
+    for mass in (10.0, 20.0):
+        world = World(0.004)
+        human = Human(world, floor_z=0.0)
+        i = BODY_NAMES.index("head")
+        top = human.capsule_ends[i, 0] + (0.0, 0.0, human.capsule_radii[i])
+        ball = world.create_sphere(0.05, (top[0], top[1], top[2] + 0.051), mass=mass)
+        for _ in range(500):
+            world.step()
+        contacts = p.getContactPoints(bodyA=ball, bodyB=human.body_ids[i], physicsClientId=world.id)
+        assert sum(c[9] for c in contacts) == pytest.approx(mass * 9.81, rel=1e-6)
+        depths.append(-min(c[8] for c in contacts))
+        world.close()
+    assert depths[1] - depths[0] == pytest.approx(10.0 * 9.81 / REGIONS["skull/forehead"].k, rel=1e-3)

@@ -133,6 +133,22 @@ def test_pfl_violation_boundary_is_the_limit_itself():
     assert result.worst_ratio == pytest.approx(1.01, rel=1e-12)
 
 
+def test_pfl_force_sums_points_per_body_and_step_against_twice_f_max():
+    """Chest: transient limit 2 x 140 N = 280 N (REFERENCE.md), hands 2 x 140 N; the points on one
+    body at one step add up, other bodies and steps do not; any force on the head violates."""
+    result = metrics.pfl_force_check(steps=[4, 4, 4, 7, 9, 9], bodies=[1, 1, 2, 1, 3, 5],
+                                     regions=["chest", "chest", "hands/fingers", "chest", "skull/forehead", "chest"],
+                                     forces=[150.0, 140.0, 200.0, 279.0, 1.0, 10.0])
+    # step 4: chest 290 N > 280 N; step 7: 279 N passes; step 9: the head
+    assert result.violation_steps == 2
+    assert result.worst_ratio == pytest.approx(290.0 / 280.0, rel=1e-12)
+    assert metrics.pfl_force_check([], [], [], []) == metrics.PflForceResult(0, 0.0)
+    with pytest.raises(ValueError, match="one entry per contact"):
+        metrics.pfl_force_check([1], [1, 2], ["chest"], [1.0])
+    with pytest.raises(ValueError, match="regions"):
+        metrics.pfl_force_check([1], [1], ["tail"], [1.0])
+
+
 def test_pfl_head_contact_always_violates():
     result = metrics.pfl_check([3, 3, 5], ["skull/forehead", "chest", "face"], [0.0, 0.1, 0.0], m_r=35.8)
     assert result.head_contacts == 2 and result.violation_steps == 2

@@ -207,7 +207,7 @@ def sweep(human_angle, human_radius, joint1_action, ramp_steps, steps):
                 continue
             point = np.array(c[5])
             v = max(np.linalg.norm(point_velocity(model, names[c[3]], o["q"], o["qd"], point)) for o in (previous, obs))
-            out["contacts"].append((k, BODY_PART[human[c[2]]], v))
+            out["contacts"].append((k, BODY_PART[human[c[2]]], v, c[2], c[9]))
         previous = obs
     masses = [p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in links]
     record = recorder.record()
@@ -235,6 +235,8 @@ def test_contact_regions_and_speeds(collision):
     assert record.contact_steps.tolist() == [c[0] for c in contacts]
     assert list(record.contact_regions) == [c[1] for c in contacts]
     np.testing.assert_allclose(record.contact_speeds, [c[2] for c in contacts], rtol=1e-6, atol=1e-9)
+    assert record.contact_bodies.tolist() == [c[3] for c in contacts]
+    np.testing.assert_array_equal(record.contact_forces, [c[4] for c in contacts])
     # the first contact is made at the tool's scripted speed: joint 1 at 10 * 40 * 0.004 = 1.6 rad/s
     first = record.contact_speeds[0]
     assert first > 0.5
@@ -243,18 +245,27 @@ def test_contact_regions_and_speeds(collision):
 def test_pfl_metrics_by_hand(collision):
     record, oracle = collision
     m_r = sum(oracle["masses"]) / 2.0
-    ratios = [v / v_rel_max(region, m_r) for _, region, v in oracle["contacts"]]
-    violating = {k for (k, region, v) in oracle["contacts"] if v > v_rel_max(region, m_r)}
+    ratios = [v / v_rel_max(region, m_r) for _, region, v, _, _ in oracle["contacts"]]
+    violating = {k for (k, region, v, _, _) in oracle["contacts"] if v > v_rel_max(region, m_r)}
+    # by force: the normal forces summed per step and body, against 2 F_max of the body's region
+    totals = {}
+    for k, region, _, body, force in oracle["contacts"]:
+        totals[k, body, region] = totals.get((k, body, region), 0.0) + force
+    force_ratios = {key: total / (2.0 * ISO[key[2]][0]) for key, total in totals.items()}
     metrics = episode_metrics(record)
+    assert metrics["pfl_force_worst_ratio"] == pytest.approx(max(force_ratios.values()), rel=1e-12)
+    assert metrics["pfl_force_violation_steps"] == len({key[0] for key, r in force_ratios.items() if r > 1.0})
     assert metrics["pfl_worst_ratio"] == pytest.approx(max(ratios), rel=1e-6)
     assert metrics["pfl_violation_steps"] == len(violating)
     assert metrics["pfl_head_contacts"] == 0
     assert max(ratios) > 1.0 and 0 < len(violating) < len({c[0] for c in oracle["contacts"]})  # both kinds
+    assert max(force_ratios.values()) > 0.1  # the forces were checked, not only zeros
 
 
 def check_ssm(record, oracle, dt):
     speed, distance = oracle["speed"], oracle["distance"]
-    np.testing.assert_allclose(record.robot_speed[1:], speed, rtol=1e-6, atol=1e-9)
+    # PyBullet's link velocities are single precision: ~1e-8 m/s where the arm creeps against the human
+    np.testing.assert_allclose(record.robot_speed[1:], speed, rtol=1e-6, atol=1e-7)
     s_p = protective_separation(speed)
     # the recorder's separation is not capped (PyBullet's closest points, searched to 10 m here)
     np.testing.assert_allclose(record.human_distance, distance, rtol=0, atol=1e-6)

@@ -1,7 +1,9 @@
 """A scripted human of capsules, moved kinematically in a :class:`~dfgym.sim.world.World`.
 
 Fourteen static bodies (mass 0: they collide with the robot but physics never moves them),
-one per segment of the :mod:`~dfgym.sim.skeleton` (BODY_NAMES). Each capsule's axis runs
+one per segment of the :mod:`~dfgym.sim.skeleton` (BODY_NAMES), each with the compliant contact
+of its ISO/TS 15066 body region (its effective spring constant k, damping
+:func:`dfgym.iso15066.contact_damping`), so that contact forces are those of that region. Each capsule's axis runs
 between two keypoints of the skeleton; the head and the hands are spheres centred on their
 keypoints. Separate bodies rather than one multibody: a 13-link multibody moves about as fast
 as 14 bodies, but it needs relative joint quaternions, link masses for Featherstone, and
@@ -31,6 +33,7 @@ import numpy as np
 import pybullet
 
 from dfgym._jit import njit
+from dfgym.iso15066 import REGIONS, contact_damping
 from dfgym.sim.skeleton import KEYPOINT_INDEX, N_KEYPOINTS, POINT_NAMES, REFERENCE_HEIGHT, Skeleton, standing_pose
 from dfgym.sim.world import World
 
@@ -97,7 +100,8 @@ class Human:
                 body = world.create_capsule(radius, length, kp[ia].tolist(), rgba=rgba)
                 inverse_lengths.append(1.0 / length)
             ids.append(body)
-            regions[body] = BODY_REGIONS[kind]
+            regions[body] = region = BODY_REGIONS[kind]
+            world.set_contact_dynamics(body, REGIONS[region].k, contact_damping(region))
             pairs.append((ia, ib))
             radii.append(radius)
         self.body_ids: tuple[int, ...] = tuple(ids)
