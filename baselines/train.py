@@ -1,4 +1,4 @@
-"""Train an SB3 agent on a dfgym env: ``python baselines/train.py --algo ppo --env PlanarReach-v0``.
+"""Train an SB3 agent on a dfgym env: ``python baselines/train.py --algo ppo --env PlanarReach-v1``.
 
 The same as ``dfgym train``; ``--help`` lists the options. See :mod:`dfgym.training`.
 """

@@ -99,7 +99,7 @@ def _train_arguments(parser: argparse.ArgumentParser) -> None:
     from dfgym.training import ALGOS
 
     parser.add_argument("--algo", required=True, choices=ALGOS, help="SB3 PPO, SAC, or PPO-Lagrangian")
-    parser.add_argument("--env", required=True, metavar="ID", help="dfgym env id, e.g. PlanarReach-v0")
+    parser.add_argument("--env", required=True, metavar="ID", help="dfgym env id, e.g. PlanarReach-v1")
     parser.add_argument("--steps", type=int, required=True, help="training decisions (env steps of the agent)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the agent and of the training envs (default 0)")
     parser.add_argument("--n-envs", type=int, default=1, help="parallel envs (SubprocVecEnv if > 1; default 1)")

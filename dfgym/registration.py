@@ -17,11 +17,11 @@ ENTRY_POINT = "dfgym.envs.core:DangerFieldEnv"
 # eps 0.5 (60 s; 2.6-32 s at eps 1); IRB140Cycle's eight legs take 34-55 s (60 s). The Panda (1 ms
 # steps): FrankaReach seeds 0-4 take 3.6-9.6 s (40 s), FrankaCycle's legs 47.6 s (60 s).
 COMBINATIONS = {
-    "PlanarReach-v0": ("planar2dof", "posts", "reach_point", {}, 15000),
-    "PlanarMoving-v0": ("planar2dof", "posts", "reach_point", {"moving": True}, 15000),
+    "PlanarReach-v1": ("planar2dof", "posts", "reach_point", {}, 15000),
+    "PlanarMoving-v1": ("planar2dof", "posts", "reach_point", {"moving": True}, 15000),
     "PlanarRandom-v1": ("planar2dof", "posts", "reach_point", {"bank": "train"}, 15000),
-    "IRB140Reach-v0": ("irb140", "human", "reach_pose", {}, 15000),
-    "IRB140Cycle-v0": ("irb140", "human", "cycle", {}, 15000),
+    "IRB140Reach-v1": ("irb140", "human", "reach_pose", {}, 15000),
+    "IRB140Cycle-v1": ("irb140", "human", "cycle", {}, 15000),
     "FrankaReach-v1": ("franka_panda", "human", "reach_pose", {}, 40000),
     "FrankaCycle-v1": ("franka_panda", "human", "cycle", {}, 60000),
 }

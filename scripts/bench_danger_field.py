@@ -4,7 +4,7 @@
 
 Single call on the IRB-140's real geometry (5 segments x 6 human points x 6 joints, value
 and both gradients; inputs as the env has them: RobotModel.kinematics results and the
-human points of IRB140Cycle-v0 under the passivity controller while the human works beside
+human points of IRB140Cycle-v1 under the passivity controller while the human works beside
 the robot), through ``danger_field`` and through ``field_into``. Baselines: one raw
 ``p.stepSimulation`` of the IRB-140 world after reset (the robot at home, the human away: the
 cheapest step, target at most 1.0 x) and at the same states as the danger-field inputs (median
@@ -71,7 +71,7 @@ def old_implementation():
 def irb140_inputs(n_samples: int = 20):
     """Step time (s) after reset and at the sample states, and (params, kinematics, qd, points)
     while the human is near."""
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave").unwrapped
+    env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave").unwrapped
     obs, _ = env.reset(seed=0)
     client = env.world.id
     step = median_seconds(lambda: p.stepSimulation(physicsClientId=client), 2000, 7)

@@ -4,8 +4,8 @@
 
 Random actions (seeded), one core, no wrappers (the env's own cost). Per env: env steps/s,
 the real-time factor (simulated seconds per wall second), its ratio to PandaReach-v3's
-real-time factor measured in the same run (targets, issue 12: IRB140Cycle-v0 >= 1.0x,
-PlanarReach-v0 >= 2.0x), and the ratio of one env.step to the raw ``stepSimulation`` calls it
+real-time factor measured in the same run (targets, issue 12: IRB140Cycle-v1 >= 1.0x,
+PlanarReach-v1 >= 2.0x), and the ratio of one env.step to the raw ``stepSimulation`` calls it
 drives (the env's own client and bodies). panda-gym is a benchmark-only install
 (``pip install panda-gym``); without it the PandaReach column stays empty. Then the time of
 each part of one step (``--parts``), measured by calling the env's own pieces on its last state.

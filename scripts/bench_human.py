@@ -2,7 +2,7 @@
 
     python scripts/bench_human.py [--number 10000] [--repeat 5] [--before REV]
 
-In the IRB140Cycle-v0 world (gym.make(...).unwrapped), with its walk_in_and_leave script
+In the IRB140Cycle-v1 world (gym.make(...).unwrapped), with its walk_in_and_leave script
 cycling through the 40 s episode at 4 ms, prints the best time per call (us) over rounds
 that time every row in turn, and its ratio to one raw ``p.stepSimulation`` of that world:
 
@@ -55,7 +55,7 @@ def interleaved(stmts: dict[str, Callable[[], object]], number: int, repeat: int
 
 def measure(args: argparse.Namespace) -> dict[str, float]:
     """Us per call of each row, for this process's dfgym."""
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave").unwrapped
+    env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave").unwrapped
     env.reset(seed=0)
     world, human, script = env.world, env.human, env.cell._script
     # each row walks through the whole episode on its own (--number 10000 times it once): where

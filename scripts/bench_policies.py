@@ -2,8 +2,8 @@
 
     python scripts/bench_policies.py [--repeat 7]
 
-IRB-140 (acceleration mode, eq 20) on an IRB140Cycle-v0 observation (6 human points), and the
-planar arm (torque, eq 9) on a PlanarReach-v0 observation (3 post points): median time of one
+IRB-140 (acceleration mode, eq 20) on an IRB140Cycle-v1 observation (6 human points), and the
+planar arm (torque, eq 9) on a PlanarReach-v1 observation (3 post points): median time of one
 ``command`` call, kinematics and danger field included, and its ratio to one raw PyBullet
 ``stepSimulation`` of the IRB-140 cell (the env's own client: robot, table, human; 4 ms).
 The calls alternate between two consecutive observations, so that every call computes the
@@ -38,7 +38,7 @@ def main() -> None:
     args = parser.parse_args()
     number = 2000
     rows = []
-    for env_id in ("dfgym/IRB140Cycle-v0", "dfgym/PlanarReach-v0"):
+    for env_id in ("dfgym/IRB140Cycle-v1", "dfgym/PlanarReach-v1"):
         env = gym.make(env_id)
         u = env.unwrapped
         obs, _ = env.reset(seed=0)
@@ -64,7 +64,7 @@ def main() -> None:
                              median_us(lambda: policy.command(obs), number, args.repeat)))
         env.close()
     batch = {k: np.repeat(np.asarray(v)[None], 64, axis=0) for k, v in obs.items()}
-    rows.append(("PlanarReach-v0 PassivityController.predict, batch of 64 (per obs)",
+    rows.append(("PlanarReach-v1 PassivityController.predict, batch of 64 (per obs)",
                  median_us(lambda: passivity.predict(batch), 50, args.repeat) / 64))
     width = max(len(name) for name, _ in rows)
     for name, value in rows:

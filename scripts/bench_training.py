@@ -1,4 +1,4 @@
-"""SB3 PPO training fps on PlanarReach-v0 and IRB140Reach-v0, against panda-gym's PandaReach-v3.
+"""SB3 PPO training fps on PlanarReach-v1 and IRB140Reach-v1, against panda-gym's PandaReach-v3.
 
     python scripts/bench_training.py [--steps 4096] [--repeat 3]
 
@@ -7,16 +7,16 @@ one torch thread, CPU), 1 env and 2 SubprocVecEnv. dfgym envs run in the trainin
 ``dfgym train`` at a 40 ms decision period (``DecisionPeriod(env, 10)``), the control rate of
 PandaReach-v3 (25 Hz, 20 physics substeps). fps = agent steps per wall second of
 ``model.learn`` (rollouts and updates), median of ``--repeat`` runs. Targets (issue 12):
-PlanarReach-v0 >= 1.5x and IRB140Reach-v0 >= 1.0x PandaReach-v3's with as many envs, measured
+PlanarReach-v1 >= 1.5x and IRB140Reach-v1 >= 1.0x PandaReach-v3's with as many envs, measured
 in the same run. panda-gym is a
 benchmark-only dependency (``pip install panda-gym``); without it only the dfgym figures print.
 
 Two more rows bound what any env can reach: ``no-op env``, the same PPO on an env whose step
-does nothing (PlanarReach-v0's agent spaces; SB3's own cost per step), and, per dfgym env, its
+does nothing (PlanarReach-v1's agent spaces; SB3's own cost per step), and, per dfgym env, its
 ``env only`` time per decision (random actions, no learning) with the time of one danger-field
 call on the last state reached (its cost varies with the configuration; on these small
 problems it is mostly the fixed cost of the NumPy calls). Agents see what their shipped PPO
-recipe gives them (the goal offset on PlanarReach-v0).
+recipe gives them (the goal offset on PlanarReach-v1).
 """
 
 from __future__ import annotations
@@ -53,10 +53,10 @@ def agent_env(env_id: str) -> gym.Env:
 
 
 class NoOpEnv(gym.Env):
-    """PlanarReach-v0's agent observation and action spaces; a step costs nothing; 1,500 steps."""
+    """PlanarReach-v1's agent observation and action spaces; a step costs nothing; 1,500 steps."""
 
     def __init__(self) -> None:
-        template = agent_env("dfgym/PlanarReach-v0")
+        template = agent_env("dfgym/PlanarReach-v1")
         self.observation_space, self.action_space = template.observation_space, template.action_space
         template.close()
         self._obs = np.zeros(self.observation_space.shape, dtype=np.float32)
@@ -130,14 +130,14 @@ def main() -> None:
         noop = fps(NoOpEnv, n_envs, args.steps, args.repeat)
         ratio = f"   {noop / panda:.2f}x PandaReach-v3: the ceiling of any env" if panda else ""
         print(f"{'no-op env':22s} {n_envs} env(s): {noop:7.0f} fps{ratio}")
-        for env_id, target in (("dfgym/PlanarReach-v0", 1.5), ("dfgym/IRB140Reach-v0", 1.0)):
+        for env_id, target in (("dfgym/PlanarReach-v1", 1.5), ("dfgym/IRB140Reach-v1", 1.0)):
             rate = fps(functools.partial(agent_env, env_id), n_envs, args.steps, args.repeat)
             ratio = f"   {rate / panda:.2f}x PandaReach-v3 (target {target}x)" if panda else ""
             print(f"{env_id.split('/')[-1]:22s} {n_envs} env(s): {rate:7.0f} fps{ratio}")
         if panda is not None and n_envs == 1:
             budget = 1.0 / (1.5 * panda) - 1.0 / noop  # one process: SB3's time plus the env's
             print(f"time per decision left to an env at 1.5x PandaReach-v3 (1 env): {budget * 1e6:.0f} us")
-    for env_id in ("dfgym/PlanarReach-v0", "dfgym/IRB140Reach-v0"):
+    for env_id in ("dfgym/PlanarReach-v1", "dfgym/IRB140Reach-v1"):
         decision, field = decision_time(env_id)
         print(f"{env_id.split('/')[-1]:22s} env only: {decision * 1e6:7.0f} us per decision ({DECISION_PERIOD} "
               f"control steps of {decision / DECISION_PERIOD * 1e6:.0f} us; the danger field {field * 1e6:.0f} us of each)")

@@ -2,7 +2,7 @@
 
     python scripts/fig2_planar.py [--out figures] [--seed 0] [--every 0.5]
 
-Runs ``dfgym/PlanarReach-v0`` on the nominal scenario (``perturb=False``; the seed only seeds
+Runs ``dfgym/PlanarReach-v1`` on the nominal scenario (``perturb=False``; the seed only seeds
 the env's reset) under ``PassivityController`` with section 4's gains until the goal is
 reached, then writes ``fig2_planar.png``:
 
@@ -34,7 +34,7 @@ from dfgym.policies import PassivityController  # noqa: E402
 from dfgym.tasks.reach_point import SUCCESS_TOLERANCE  # noqa: E402
 
 
-def passivity_rollout(seed: int = 0, env_id: str = "dfgym/PlanarReach-v0") -> dict:
+def passivity_rollout(seed: int = 0, env_id: str = "dfgym/PlanarReach-v1") -> dict:
     """Per-state arrays of a passivity-controller episode on the nominal planar scenario."""
     env = gym.make(env_id, perturb=False)
     obs, info = env.reset(seed=seed)

@@ -2,7 +2,7 @@
 
     python scripts/fig3_cspace.py [--out figures] [--seed 0] [--grid 241]
 
-On the nominal scenario of ``dfgym/PlanarReach-v0`` (``perturb=False``), writes
+On the nominal scenario of ``dfgym/PlanarReach-v1`` (``perturb=False``), writes
 ``fig3_cspace.png``: the contour of the artificial potential gamma U + U_rep (eq 17 with
 section 4's U, gamma = 10, SDF_t = 5) over the joint-limit box, the obstacle regions in
 black (configurations where the arm's surface penetrates a post:

@@ -1,8 +1,8 @@
-"""Fig. 6-8 of the paper: the production cycle of section 6 on IRB140Cycle-v0.
+"""Fig. 6-8 of the paper: the production cycle of section 6 on IRB140Cycle-v1.
 
     python scripts/fig678_cycle.py [--out figures] [--seed 0]
 
-Runs ``dfgym/IRB140Cycle-v0`` with section 6's operator (``human_script="walk_in_and_leave"``:
+Runs ``dfgym/IRB140Cycle-v1`` with section 6's operator (``human_script="walk_in_and_leave"``:
 walks in at about 7 s, works beside the table, leaves at about 33 s; balloon on the first goal from the third repetition) under
 ``PassivityController`` with section 6's gains (eq 20) and writes
 
@@ -39,7 +39,7 @@ from dfgym.tasks.cycle import REPETITIONS  # noqa: E402
 
 
 def cycle_rollout(seed: int) -> dict:
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave")  # section 6's operator
+    env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave")  # section 6's operator
     obs, info = env.reset(seed=seed)
     base = env.unwrapped
     model = base.robot_model

@@ -2,7 +2,7 @@
 
     python scripts/soak.py [--random-steps 1000000] [--policy-steps 100000] [--every 50000]
 
-1. ``IRB140Cycle-v0`` under seeded random actions, then under the passivity controller: steps/s
+1. ``IRB140Cycle-v1`` under seeded random actions, then under the passivity controller: steps/s
    over time and resident memory (RSS); fails on any NaN/inf in an observation or reward, and
    reports the RSS growth after warm-up (target: under 5 MB).
 2. Numerical stress of the danger field: points on a segment, at its ends, 1e-9 m and 1e6 m
@@ -85,8 +85,8 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=50_000, help="print every this many steps")
     args = parser.parse_args()
     stress_danger_field()
-    soak("dfgym/IRB140Cycle-v0", args.random_steps, args.every, None)
-    soak("dfgym/IRB140Cycle-v0", args.policy_steps, args.every, "passivity")
+    soak("dfgym/IRB140Cycle-v1", args.random_steps, args.every, None)
+    soak("dfgym/IRB140Cycle-v1", args.policy_steps, args.every, "passivity")
 
 
 if __name__ == "__main__":

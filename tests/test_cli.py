@@ -9,7 +9,7 @@ import pytest
 import dfgym
 from dfgym.__main__ import main
 
-ENV = "dfgym/PlanarReach-v0"
+ENV = "dfgym/PlanarReach-v1"
 
 
 def run_cli(*args):
@@ -86,7 +86,7 @@ def test_two_episodes_reproducible_across_runs_and_jobs(tmp_path, capsys):
     assert {row.split(",")[1] for row in timing[1:]} == {"passivity", "random"}
     table = (tmp_path / "a" / "table.md").read_text()
     assert "passivity" in table and "random" in table
-    assert (tmp_path / "a" / "PlanarReach-v0.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "a" / "PlanarReach-v1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_sb3_model_on_flattened_observations(tmp_path, capsys):
@@ -113,7 +113,7 @@ def test_irb140_cycle_safety_columns_against_pybullet(tmp_path, capsys):
 
     from dfgym.policies import PassivityController
 
-    env_id, steps = "dfgym/IRB140Cycle-v0", 2500  # 10 s: section 6's human walks in at 7 s and starts working
+    env_id, steps = "dfgym/IRB140Cycle-v1", 2500  # 10 s: section 6's human walks in at 7 s and starts working
     assert run_cli("--env", env_id, "--policy", "passivity", "--seeds", "0", "--max-steps", str(steps),
                    "--env-kwargs", "human_script=walk_in_and_leave", "--jobs", "1", "--out", str(tmp_path)) == 0
     with (tmp_path / "episodes.csv").open() as f:
@@ -148,7 +148,7 @@ def test_irb140_cycle_safety_columns_against_pybullet(tmp_path, capsys):
 
 def test_env_option_keeps_the_default_agents_on_their_own_env(capsys):
     """``--env`` without ``--policy``: the built-ins and the agents trained on that env only."""
-    assert main(["eval", "--env", "IRB140Reach-v0", "--seeds", "0", "--max-steps", "3", "--jobs", "1",
+    assert main(["eval", "--env", "IRB140Reach-v1", "--seeds", "0", "--max-steps", "3", "--jobs", "1",
                  "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "ppo-irb140" in out and "passivity" in out and "random" in out
@@ -156,7 +156,7 @@ def test_env_option_keeps_the_default_agents_on_their_own_env(capsys):
 
 
 def test_env_kwargs_and_policy_params_reach_the_episodes(tmp_path):
-    base = ["eval", "--env", "PlanarReach-v0", "--policy", "passivity", "--seeds", "0", "--max-steps", "300",
+    base = ["eval", "--env", "PlanarReach-v1", "--policy", "passivity", "--seeds", "0", "--max-steps", "300",
             "--jobs", "1", "--no-progress"]
     outs = {}
     for name, extra in (("default", []), ("eps", ["--env-kwargs", "eps=0.3"]),

@@ -1,6 +1,6 @@
 """The paper's closed-loop claims as tests, on the simulated envs under the reference controller.
 
-- Theorem 3.3 / eq 12 with T_ext = 0: along PlanarReach-v0 and PlanarMoving-v0 the storage V of
+- Theorem 3.3 / eq 12 with T_ext = 0: along PlanarReach-v1 and PlanarMoving-v1 the storage V of
   eq 10 never rises by more than the integration error, and obeys the energy balance
   dV/dt = -qd^T K_D qd - beta lambda2 DDF step by step; V falls to a small fraction of V(0)
   and the arm reaches the goal (Corollary 3.4).
@@ -8,7 +8,7 @@
   V(t) - V(t0) <= int qd^T T_ext along the trajectory, within the integration error.
 - Section 4 / Fig. 3: FIRAS steepest descent (eq 17) stops in a local minimum away from the goal;
   the passivity controller reaches it.
-- Section 6 / Fig. 6-8: on IRB140Cycle-v0 the controller completes the cycle with the human
+- Section 6 / Fig. 6-8: on IRB140Cycle-v1 the controller completes the cycle with the human
   absent, slows down while the human works beside the table (the danger field rises), yields to
   the balloon (goal not reached while in contact) and stays inside the joint position and speed
   limits.
@@ -159,7 +159,7 @@ def rollout(env_id: str, force_amplitude: float = 0.0, max_seconds: float | None
     return run
 
 
-@pytest.fixture(scope="module", params=["dfgym/PlanarReach-v0", "dfgym/PlanarMoving-v0"])
+@pytest.fixture(scope="module", params=["dfgym/PlanarReach-v1", "dfgym/PlanarMoving-v1"])
 def free_run(request):
     return rollout(request.param, perturb=False)
 
@@ -184,7 +184,7 @@ def test_storage_never_rises_and_tends_to_zero(free_run):
 
 @pytest.fixture(scope="module")
 def forced_run():
-    return rollout("dfgym/PlanarReach-v0", FORCE_AMPLITUDE, FORCE_SECONDS, perturb=False)
+    return rollout("dfgym/PlanarReach-v1", FORCE_AMPLITUDE, FORCE_SECONDS, perturb=False)
 
 
 def test_inequality_13_with_external_forces(forced_run):
@@ -210,7 +210,7 @@ def test_inequality_13_with_external_forces(forced_run):
 
 def test_firas_trapped_while_passivity_reaches_goal():
     """Section 4, Fig. 3: steepest descent on gamma U + U_rep (eq 17) stops at a local minimum."""
-    env = gym.make("dfgym/PlanarReach-v0", perturb=False)
+    env = gym.make("dfgym/PlanarReach-v1", perturb=False)
     obs, _ = env.reset(seed=0)
     base = env.unwrapped
     robot, params = base.robot_model, base.danger_field_params
@@ -261,7 +261,7 @@ def test_firas_acts_in_the_human_cell():
     from dfgym import policy_specs
     from dfgym.evaluation import EpisodeTask, run_episode
 
-    pd, firas = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 1)).metrics
+    pd, firas = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v1", policy_specs.parse_policy(name), 1)).metrics
                  for name in ("pd", "firas"))
     assert pd["peak_force_human"] > 300.0 and pd["pfl_force_violation_steps"] > 10
     assert firas["peak_force_human"] == 0.0 and firas["peak_force_environment"] == 0.0
@@ -271,7 +271,7 @@ def test_firas_acts_in_the_human_cell():
 
 def cycle_rollout(**kwargs) -> dict:
     """Section 6's experiment (its fixed operator) unless ``kwargs`` say otherwise."""
-    env = gym.make("dfgym/IRB140Cycle-v0", **{"human_script": "walk_in_and_leave", **kwargs})
+    env = gym.make("dfgym/IRB140Cycle-v1", **{"human_script": "walk_in_and_leave", **kwargs})
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     model = base.robot_model
@@ -438,7 +438,7 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     from dfgym.evaluation import _storage_function
     from dfgym.recorder import EpisodeRecorder
 
-    env = gym.make("dfgym/IRB140Cycle-v0", eps=eps, human_script="walk_in_and_leave")
+    env = gym.make("dfgym/IRB140Cycle-v1", eps=eps, human_script="walk_in_and_leave")
     policy = PassivityController.from_env(env)
     recorder = EpisodeRecorder(env, _storage_function(env))
     obs, info = env.reset(seed=0)

@@ -152,7 +152,7 @@ def test_pickled_env_runs_the_kernels():
     """Nothing compiled lives on an env: a pickled copy steps to the same observation."""
     import pickle
 
-    env = gym.make("dfgym/IRB140Cycle-v0")
+    env = gym.make("dfgym/IRB140Cycle-v1")
     copy = pickle.loads(pickle.dumps(env))
     policy = make_policy("passivity", env)
     obs_a, _ = env.reset(seed=0)

@@ -92,7 +92,7 @@ def test_capsules_against_pybullet():
 def test_robot_capsules_lie_on_the_wire_model():
     """PyBullet's collision shapes of each arm are capsules whose axes are the wire-model
     segments of Pinocchio's model, with the radii RobotModel reads (one robot surface)."""
-    for env_id, robot in (("dfgym/PlanarReach-v0", "planar2dof"), ("dfgym/IRB140Reach-v0", "irb140")):
+    for env_id, robot in (("dfgym/PlanarReach-v1", "planar2dof"), ("dfgym/IRB140Reach-v1", "irb140")):
         env = gym.make(env_id).unwrapped
         env.reset(seed=3)
         model = load_robot(robot)
@@ -172,7 +172,7 @@ def test_hand_placed_bodies_on_both_robots():
     # planar arm straight along x (links on 0..1 and 1..2 m, radius 2 cm); a post of radius
     # 0.1 m centred 0.3 m off link 2 at x = 1.5: surface distance 0.3 - 0.02 - 0.1
     post = PlanarScenario(start_q=(0.0, 0.0), goal=(0.0, 1.5), obstacles=((1.5, 0.3, 0.1),))
-    env = gym.make("dfgym/PlanarReach-v0", scenario=post, perturb=False)
+    env = gym.make("dfgym/PlanarReach-v1", scenario=post, perturb=False)
     _, info = env.reset(seed=0)
     assert info["min_distance"] == pytest.approx(0.3 - 0.02 - 0.1, abs=1e-12)
     env.close()

@@ -14,7 +14,7 @@ FAR = PlanarScenario(start_q=(0.3, 0.8), goal=(1.0, 1.0), obstacles=((-3.0, -3.0
 @pytest.mark.parametrize("action", [(0.0, 0.0), (0.1, -0.05), (-0.04, 0.08)])
 def test_planar_motion_follows_eq_8(action):
     """Constant torque, no contact: PyBullet's trajectory matches integrating eq 8 with B and h."""
-    env = gym.make("dfgym/PlanarReach-v0", scenario=FAR, perturb=False)
+    env = gym.make("dfgym/PlanarReach-v1", scenario=FAR, perturb=False)
     obs, _ = env.reset(seed=0)
     base = env.unwrapped
     robot, torque = base.robot_model, np.array(action) * base.action_scale
@@ -49,7 +49,7 @@ def test_planar_motion_follows_eq_8(action):
 
 def test_irb140_tracks_integrated_reference():
     """Fig. 4: a constant acceleration reference integrates into q_ref, which the joints track."""
-    env = gym.make("dfgym/IRB140Reach-v0", human_script="static", human_params={"position": (1.8, 1.5)})
+    env = gym.make("dfgym/IRB140Reach-v1", human_script="static", human_params={"position": (1.8, 1.5)})
     obs, _ = env.reset(seed=1)
     base = env.unwrapped
     q0, action = obs["q"].copy(), np.array([0.05, -0.05, 0.05, 0.1, -0.1, 0.1])

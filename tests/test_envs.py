@@ -83,7 +83,7 @@ def test_same_seed_same_trajectory(env_id):
 
 @pytest.mark.parametrize("seeded_env_id", [e for e in dfgym.ENV_IDS if "Cycle" not in e])  # the cycles start alike
 def test_different_seeds_differ(seeded_env_id):
-    """(IRB140Cycle-v0, the fixed experiment, is asserted to ignore the seed below.)"""
+    """(IRB140Cycle-v1, the fixed experiment, is asserted to ignore the seed below.)"""
     env = gym.make(seeded_env_id)
     a, _ = env.reset(seed=1)
     b, _ = env.reset(seed=2)
@@ -92,10 +92,10 @@ def test_different_seeds_differ(seeded_env_id):
 
 
 def test_section6_cycle_ignores_the_seed():
-    """IRB140Cycle-v0 with human_script="walk_in_and_leave" is the fixed experiment of section 6
+    """IRB140Cycle-v1 with human_script="walk_in_and_leave" is the fixed experiment of section 6
     (start, goals, human script, balloon): the same actions give the same trajectory whatever
     the seed, bit for bit."""
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="walk_in_and_leave")
+    env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave")
     a = rollout(env, seed=1, steps=300, action_seed=4)
     b = rollout(env, seed=2, steps=300, action_seed=4)
     env.close()
@@ -242,7 +242,7 @@ def test_same_seed_same_trajectory_across_processes(env_id):
     assert remote == [trajectory_digest(env_id, seed) for seed in (0, 1)]
 
 
-@pytest.mark.parametrize("env_id", ["dfgym/IRB140Reach-v0", "dfgym/FrankaReach-v1"])
+@pytest.mark.parametrize("env_id", ["dfgym/IRB140Reach-v1", "dfgym/FrankaReach-v1"])
 def test_every_contact_counts_as_a_collision(env_id):
     """A link that is not standing in the pedestal collides with it: cost_collision, and its
     force goes to contact_force_environment (with the human's and the balloon's reported apart)."""
@@ -272,7 +272,7 @@ def test_cycle_succeeds_only_when_every_leg_reaches_its_goal():
     from dfgym.evaluation import EpisodeTask, run_episode
 
     section6 = (("human_script", "walk_in_and_leave"),)
-    pd, passivity = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v0", policy_specs.parse_policy(name), 0,
+    pd, passivity = (run_episode(EpisodeTask("dfgym/IRB140Cycle-v1", policy_specs.parse_policy(name), 0,
                                              env_kwargs=section6)).metrics for name in ("pd", "passivity"))
     assert (pd["goals_reached"], pd["cycles"], pd["success"]) == (8, 4, 1.0)
     assert (passivity["goals_reached"], passivity["cycles"], passivity["success"]) == (6, 4, 0.0)

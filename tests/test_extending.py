@@ -86,7 +86,7 @@ class Sway(human_scripts.Script):
 def test_a_toy_human_script_is_one_class_and_one_registration():
     human_scripts.register_script("sway", Sway)
     try:
-        env = gym.make("dfgym/IRB140Reach-v0", human_script="sway", human_params={"rate": 3.0})
+        env = gym.make("dfgym/IRB140Reach-v1", human_script="sway", human_params={"rate": 3.0})
         obs, _ = env.reset(seed=0)
         torso = []
         for _ in range(100):

@@ -605,7 +605,7 @@ def test_non_finite_poses_name_the_argument(world):
 
 # ------------------------------------------------------------ bodies out of the robot's reach
 def _reaching_human_episode(steps=2500):
-    """IRB140Cycle-v0 under PD with a human reaching into the workspace (in and out of the
+    """IRB140Cycle-v1 under PD with a human reaching into the workspace (in and out of the
     robot's reach, touching it): joint states and contact info of every step, and how many
     steps the bodies waited parked."""
     import gymnasium as gym
@@ -613,7 +613,7 @@ def _reaching_human_episode(steps=2500):
     import dfgym  # noqa: F401
     from dfgym.policies import make_policy
 
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script="reach_into_workspace")
+    env = gym.make("dfgym/IRB140Cycle-v1", human_script="reach_into_workspace")
     obs, _ = env.reset(seed=0)
     policy = make_policy("pd", env)
     rows, parked = [], 0
@@ -646,7 +646,7 @@ def test_far_human_waits_parked():
     import dfgym  # noqa: F401
     from dfgym.sim.human import PARKED
 
-    env = gym.make("dfgym/IRB140Reach-v0", render_mode="rgb_array").unwrapped
+    env = gym.make("dfgym/IRB140Reach-v1", render_mode="rgb_array").unwrapped
     env.reset(seed=0)
     env.step(np.zeros(6))
     assert env.surface_distance > env._contact_reach

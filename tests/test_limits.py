@@ -31,7 +31,7 @@ DRIVEN = np.flatnonzero(ACTION)
 
 @pytest.fixture(scope="module")
 def saturated_run():
-    env = gym.make("dfgym/IRB140Cycle-v0", **ABSENT)
+    env = gym.make("dfgym/IRB140Cycle-v1", **ABSENT)
     env.reset(seed=0)
     base = env.unwrapped
     rows = {k: [] for k in ("q_ref", "qd_ref", "q", "qd", "force")}
@@ -100,12 +100,12 @@ def test_measured_speed_reaches_the_limit(saturated_run):
 
 # ------------------------------------------------------------------------------ planar
 FAR = PlanarScenario(start_q=(0.3, 0.8), goal=(1.0, 1.0), obstacles=((-3.0, -3.0, 0.1),))
-EFFORT = 50.0  # N m, the planar arm's joint effort limit (PlanarReach-v0 docstring, URDF)
+EFFORT = 50.0  # N m, the planar arm's joint effort limit (PlanarReach-v1 docstring, URDF)
 
 
 @pytest.mark.parametrize("action", [(3.0, -7.0), (-1.5, 2.0), (10.0, 10.0)])
 def test_planar_torque_is_clipped_to_the_effort_limit(action):
-    env = gym.make("dfgym/PlanarReach-v0", scenario=FAR, perturb=False)
+    env = gym.make("dfgym/PlanarReach-v1", scenario=FAR, perturb=False)
     obs, _ = env.reset(seed=0)
     base = env.unwrapped
     robot, h = base.robot_model, base.physics_dt

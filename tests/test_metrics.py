@@ -265,14 +265,14 @@ def test_near_speed_by_hand():
 
 def test_speed_independent_safety_metrics_on_planar_reach():
     """The finding behind them: the shipped PPO agent costs a fraction of the passivity
-    controller's integral DF on PlanarReach-v0 by passing the posts fast, not far; the static
+    controller's integral DF on PlanarReach-v1 by passing the posts fast, not far; the static
     field along the path says they pass alike, the speed near the posts and the peak DDF that
     PPO is the faster (measured: int DF 547 vs 33, SDF ds 10.3 vs 10.7, v_near 0.09 vs 8.1 m/s,
     peak DDF 0.02 vs 173)."""
     from dfgym import policy_specs
     from dfgym.evaluation import EpisodeTask, run_episode
 
-    slow, fast = (run_episode(EpisodeTask("dfgym/PlanarReach-v0", policy_specs.parse_policy(name), 0)).metrics
+    slow, fast = (run_episode(EpisodeTask("dfgym/PlanarReach-v1", policy_specs.parse_policy(name), 0)).metrics
                   for name in ("passivity", "ppo-planar"))
     print({k: (slow[k], fast[k]) for k in ("danger_field_integral", "sdf_per_metre", "near_speed", "peak_ddf")})
     assert slow["success"] == fast["success"] == 1.0

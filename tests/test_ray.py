@@ -21,7 +21,7 @@ pytest.importorskip("ray")
 if shutil.which("unshare") is None or shutil.which("ip") is None:
     pytest.skip("needs unshare and ip for a private network namespace", allow_module_level=True)
 
-EVAL = ["eval", "--env", "PlanarReach-v0", "--policy", "pd", "--policy", "random", "--episodes", "3",
+EVAL = ["eval", "--env", "PlanarReach-v1", "--policy", "pd", "--policy", "random", "--episodes", "3",
         "--max-steps", "200", "--no-progress"]
 
 

@@ -115,7 +115,7 @@ PRESS = PlanarScenario(start_q=(0.0, 0.3), goal=(1.0, 1.0), obstacles=((0.6, 0.2
 
 
 def test_contact_torque_balances_the_applied_torque_at_rest():
-    env = gym.make("dfgym/PlanarReach-v0", scenario=PRESS, perturb=False)
+    env = gym.make("dfgym/PlanarReach-v1", scenario=PRESS, perturb=False)
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     cid, body = base.world.id, base.arm.body
@@ -166,9 +166,9 @@ def test_contact_torque_on_every_panda_link_against_pybullet():
 
 # ------------------------------------------------------------------ IRB-140 and a static human
 def recorded_cell(human_script, **human_params):
-    """IRB140Cycle-v0 with ``human_script``, reset with seed 0, and a recorder on it (the
+    """IRB140Cycle-v1 with ``human_script``, reset with seed 0, and a recorder on it (the
     passivity controller's storage function, as in ``dfgym eval``)."""
-    env = gym.make("dfgym/IRB140Cycle-v0", human_script=human_script, human_params=human_params)
+    env = gym.make("dfgym/IRB140Cycle-v1", human_script=human_script, human_params=human_params)
     obs, info = env.reset(seed=0)
     recorder = EpisodeRecorder(env, PassivityController.from_env(env).storage)
     recorder.reset(obs, info)

@@ -35,7 +35,7 @@ def test_make_reset_close_cycles_leak_nothing():
 
 
 def test_garbage_collected_env_disconnects():
-    env = gym.make("dfgym/IRB140Reach-v0")
+    env = gym.make("dfgym/IRB140Reach-v1")
     env.reset(seed=0)
     client = env.unwrapped.world.id
     assert p.isConnected(physicsClientId=client)
@@ -47,12 +47,12 @@ def test_garbage_collected_env_disconnects():
 @pytest.mark.parametrize(
     "env_id, kwargs, name",
     [
-        ("dfgym/PlanarReach-v0", {"eps": 0.0}, "eps"),
-        ("dfgym/PlanarReach-v0", {"eps": -1.0}, "eps"),
-        ("dfgym/PlanarReach-v0", {"scenario": "nominal"}, "scenario"),
-        ("dfgym/IRB140Reach-v0", {"task": "dance"}, "task"),
-        ("dfgym/IRB140Reach-v0", {"human_script": "juggle"}, "juggle"),
-        ("dfgym/IRB140Reach-v0", {"action_scale": -1.0}, "action_scale"),
+        ("dfgym/PlanarReach-v1", {"eps": 0.0}, "eps"),
+        ("dfgym/PlanarReach-v1", {"eps": -1.0}, "eps"),
+        ("dfgym/PlanarReach-v1", {"scenario": "nominal"}, "scenario"),
+        ("dfgym/IRB140Reach-v1", {"task": "dance"}, "task"),
+        ("dfgym/IRB140Reach-v1", {"human_script": "juggle"}, "juggle"),
+        ("dfgym/IRB140Reach-v1", {"action_scale": -1.0}, "action_scale"),
     ],
 )
 def test_bad_env_arguments(env_id, kwargs, name):
@@ -69,7 +69,7 @@ def test_bad_render_mode():
 
 def test_unknown_env_kwargs():
     with pytest.raises(TypeError, match="colour"):
-        gym.make("dfgym/PlanarReach-v0", colour="red")
+        gym.make("dfgym/PlanarReach-v1", colour="red")
 
 
 @pytest.mark.parametrize(
@@ -89,7 +89,7 @@ def test_out_of_range_scenarios(field, value):
 
 
 def test_step_after_termination_raises():
-    env = gym.make("dfgym/PlanarReach-v0").unwrapped
+    env = gym.make("dfgym/PlanarReach-v1").unwrapped
     env.reset(seed=0)
     env._needs_reset = True  # as after a terminating step
     with pytest.raises(RuntimeError, match="reset"):
@@ -118,7 +118,7 @@ def test_observations_stay_finite_and_inside_the_space(env_index, seed, actions)
 
 @pytest.mark.filterwarnings("ignore::UserWarning")  # Gymnasium logs the worker traceback as a warning
 def test_async_worker_crash_surfaces_in_parent():
-    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("dfgym/PlanarReach-v0")] * 2)
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("dfgym/PlanarReach-v1")] * 2)
     envs.reset(seed=0)
     envs.call_async("no_such_method")  # raises AttributeError inside each worker
     with pytest.raises(AttributeError):
@@ -146,7 +146,7 @@ def test_twenty_seeds_bit_identical_across_runs_and_processes(env_id):
 
 
 def test_action_of_wrong_dtype():
-    env = gym.make("dfgym/PlanarReach-v0")
+    env = gym.make("dfgym/PlanarReach-v1")
     env.reset(seed=0)
     for bad in (["a", "b"], np.array([1 + 2j, 0j]), {"torque": 1.0}):
         with pytest.raises((ValueError, TypeError), match="action"):
@@ -160,7 +160,7 @@ def test_wrong_algorithm_model_file(tmp_path):
 
     from dfgym.policy_specs import load_sb3
 
-    env = FlattenObservation(gym.make("dfgym/PlanarReach-v0"))
+    env = FlattenObservation(gym.make("dfgym/PlanarReach-v1"))
     path = tmp_path / "ppo.zip"
     PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu").save(path)
     env.close()
@@ -182,7 +182,7 @@ def test_random_scenarios_are_rejected_or_run_inside_the_space(start, goal, obst
         scenario = PlanarScenario(start_q=start, goal=goal, obstacles=(obstacle,))
     except ValueError:
         return  # rejected with a message naming the field (checked in test_out_of_range_scenarios)
-    env = gym.make("dfgym/PlanarReach-v0", scenario=scenario, perturb=False)
+    env = gym.make("dfgym/PlanarReach-v1", scenario=scenario, perturb=False)
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     for _ in range(20):
@@ -200,7 +200,7 @@ class _DiesOnStep(gym.Wrapper):
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_async_worker_death_raises_in_parent():
-    envs = gym.vector.AsyncVectorEnv([lambda: _DiesOnStep(gym.make("dfgym/PlanarReach-v0"))] * 2)
+    envs = gym.vector.AsyncVectorEnv([lambda: _DiesOnStep(gym.make("dfgym/PlanarReach-v1"))] * 2)
     envs.reset(seed=0)
     with pytest.raises((EOFError, OSError)):  # EOFError / BrokenPipeError from the dead worker's pipe
         envs.step(np.zeros((2, 2), dtype=np.float32))

@@ -13,7 +13,7 @@ import pytest
 
 from dfgym.__main__ import main
 
-RUN = ["eval", "--env", "PlanarReach-v0", "--policy", "pd", "--episodes", "6", "--max-steps", "4000", "--jobs", "1",
+RUN = ["eval", "--env", "PlanarReach-v1", "--policy", "pd", "--episodes", "6", "--max-steps", "4000", "--jobs", "1",
        "--no-progress"]
 REPRODUCIBLE = ("episodes.csv", "aggregate.csv", "results.json")
 
@@ -42,7 +42,7 @@ def test_a_directory_of_another_run_is_refused(tmp_path, capsys):
     out = str(tmp_path / "run")
 
     def short(max_steps: int) -> list[str]:
-        return ["eval", "--env", "PlanarReach-v0", "--policy", "pd", "--seeds", "0", "--max-steps", str(max_steps),
+        return ["eval", "--env", "PlanarReach-v1", "--policy", "pd", "--seeds", "0", "--max-steps", str(max_steps),
                 "--jobs", "1", "--no-progress", "--out", out]
 
     assert main(short(20)) == 0
@@ -52,5 +52,5 @@ def test_a_directory_of_another_run_is_refused(tmp_path, capsys):
         assert exit_info.value.code == 2 and message in capsys.readouterr().err
     assert main([*short(20), "--resume"]) == 0  # the same options: nothing left to run
     with pytest.raises(SystemExit):
-        main(["eval", "--env", "PlanarReach-v0", "--policy", "pd", "--resume"])
+        main(["eval", "--env", "PlanarReach-v1", "--policy", "pd", "--resume"])
     assert "--resume needs --out" in capsys.readouterr().err

@@ -15,7 +15,7 @@ from dfgym.lagrangian import DualAscent
 from dfgym.training import ALGOS, load_recipe
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
 
-PLANAR = "dfgym/PlanarReach-v0"
+PLANAR = "dfgym/PlanarReach-v1"
 
 
 # ------------------------------------------------------------------ the Lagrangian update
@@ -115,7 +115,7 @@ def test_cost_penalty_and_episode_cost():
 
 
 def test_agent_observation_scaling():
-    env = AgentObservation(gym.make("dfgym/IRB140Reach-v0"))
+    env = AgentObservation(gym.make("dfgym/IRB140Reach-v1"))
     inner = env.env
     obs_dict, _ = inner.reset(seed=1)
     obs_dict, *_ = inner.step(np.full(6, 0.5, dtype=np.float32))
@@ -141,7 +141,7 @@ def _pybullet_ee_position(env):
     return np.array(p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=cid)[4])
 
 
-@pytest.mark.parametrize("env_id, n, rotation", [(PLANAR, 2, 0), ("dfgym/IRB140Reach-v0", 3, 3)])
+@pytest.mark.parametrize("env_id, n, rotation", [(PLANAR, 2, 0), ("dfgym/IRB140Reach-v1", 3, 3)])
 def test_agent_observation_goal_offset_is_goal_minus_end_effector(env_id, n, rotation):
     env = AgentObservation(gym.make(env_id), goal_offset=True)
     plain = AgentObservation(gym.make(env_id))
@@ -210,7 +210,7 @@ def train_cli(*args):
 @pytest.mark.parametrize("algo", ALGOS)
 def test_short_training_run_records_what_it_did(algo, tmp_path, capsys):
     out = tmp_path / algo
-    assert train_cli("--algo", algo, "--env", "PlanarReach-v0", "--steps", "2000", "--seed", "1",
+    assert train_cli("--algo", algo, "--env", "PlanarReach-v1", "--steps", "2000", "--seed", "1",
                      "--out", str(out), "--eval-episodes", "1", "--eval-max-steps", "200") == 0
     run = json.loads((out / "run.json").read_text())
     assert (run["algo"], run["steps"], run["seed"], run["decision_period"]) == (algo, 2000, 1, 10)
@@ -246,11 +246,11 @@ def test_train_cli_errors(capsys, tmp_path):
 
     base = ["--steps", "10", "--out", str(tmp_path / "x")]
     assert "unknown env id" in error("--algo", "ppo", "--env", "Nope-v0", *base)
-    assert "--cost-limit" in error("--algo", "ppo-lag", "--env", "PlanarReach-v0", "--cost-coef", "1", *base)
-    assert "ppo-lag only" in error("--algo", "sac", "--env", "PlanarReach-v0", "--cost-limit", "1", *base)
-    assert "steps" in error("--algo", "ppo", "--env", "PlanarReach-v0", "--steps", "0", "--out", str(tmp_path))
+    assert "--cost-limit" in error("--algo", "ppo-lag", "--env", "PlanarReach-v1", "--cost-coef", "1", *base)
+    assert "ppo-lag only" in error("--algo", "sac", "--env", "PlanarReach-v1", "--cost-limit", "1", *base)
+    assert "steps" in error("--algo", "ppo", "--env", "PlanarReach-v1", "--steps", "0", "--out", str(tmp_path))
     (tmp_path / "model.zip").write_bytes(b"")
-    assert "already holds" in error("--algo", "ppo", "--env", "PlanarReach-v0", "--steps", "10", "--out", str(tmp_path))
+    assert "already holds" in error("--algo", "ppo", "--env", "PlanarReach-v1", "--steps", "10", "--out", str(tmp_path))
 
 
 def test_agent_holds_its_action_for_the_decision_period():
@@ -346,7 +346,7 @@ def test_goal_offset_needs_a_goal_of_a_known_size():
 
 
 # ------------------------------------------------------------------ the multiplier reaches the rewards
-SHORT_PLANAR = "dfgym-test/ShortPlanarReach-v0"
+SHORT_PLANAR = "dfgym-test/ShortPlanarReach-v1"
 LAGRANGIAN_CONFIG = """
 decision_period = 10
 eval_episodes = 0

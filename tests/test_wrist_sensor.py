@@ -105,7 +105,7 @@ def _placement(base, case):
 
 
 def _load_run(case):
-    env = gym.make("dfgym/IRB140Cycle-v0", **ABSENT)
+    env = gym.make("dfgym/IRB140Cycle-v1", **ABSENT)
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     cid = base.world.id

@@ -60,5 +60,5 @@ SPEC = RobotSpec(
                     influence_distance=0.4, repulsion_gain=100.0),
     sensor_link="link6",
     human_cell=HUMAN_CELL,
-    reach=1.0,  # the v0 ids' observation space (the model's bound, RobotModel.reach, is 1.18 m)
+    reach=1.0,  # the observation space since v0 (the model's bound, RobotModel.reach, is 1.18 m)
 )
