@@ -28,7 +28,7 @@ PLANAR = load_robot("planar2dof")
 IRB = load_robot("irb140")
 
 
-def fake_env(robot, control_mode, eps=DEFAULT_EPS, m=3, goal_size=2):
+def fake_env(robot, control_mode, eps=DEFAULT_EPS, m=3, goal_size=2, control_dt=0.004):
     """The contract and spaces a dfgym env exposes on ``unwrapped``."""
     n = robot.nq
     box = lambda *shape: spaces.Box(-np.inf, np.inf, shape, np.float64)  # noqa: E731
@@ -38,7 +38,7 @@ def fake_env(robot, control_mode, eps=DEFAULT_EPS, m=3, goal_size=2):
     contract = EnvContract(
         robot=robot_spec(robot.name), robot_model=robot, danger_field_params=DangerFieldParams(eps=eps),
         action_scale=np.full(n, 50.0) if control_mode == "torque" else np.asarray(robot.qd_max) * 5.0,
-        control_mode=control_mode, control_dt=0.004, arm=None, human=None,
+        control_mode=control_mode, control_dt=control_dt, arm=None, human=None,
     )
     env = SimpleNamespace(contract=contract, observation_space=spaces.Dict(obs),
                           action_space=spaces.Box(-1.0, 1.0, (n,), np.float64))
@@ -411,6 +411,20 @@ def test_held_damping_outside_the_stable_range_is_refused():
     PDController.from_env(env, k_d=20.0)
     PDController(PLANAR, DangerFieldParams(eps=DEFAULT_EPS), env.unwrapped.contract.action_scale, "torque",
                  k_d=400.0, control_dt=None)  # the continuous-time law: nothing is held
+
+
+def test_passivity_refuses_an_eps_below_its_measured_stable_range():
+    """The smallest eps measured stable per robot (docs/measurements.md): the Panda's held-torque law
+    at eps 1 pressed the table with 1.5 kN and broke (13) by 9-11 J, so eps < 2 is refused there;
+    the IRB-140 below 0.1. The bound itself and the other controllers pass."""
+    panda = load_robot("franka_panda")
+    with pytest.raises(ValueError, match=r"eps = 1\.0: below 2\.0"):
+        PassivityController.from_env(fake_env(panda, "torque", eps=1.0, goal_size=7, control_dt=0.001))
+    PassivityController.from_env(fake_env(panda, "torque", eps=2.0, goal_size=7, control_dt=0.001))
+    FirasController.from_env(fake_env(panda, "torque", eps=1.0, goal_size=7, control_dt=0.001))
+    with pytest.raises(ValueError, match="eps"):
+        PassivityController.from_env(fake_env(IRB, "acceleration", eps=0.05, goal_size=7))
+    PassivityController.from_env(fake_env(IRB, "acceleration", eps=0.1, goal_size=7))
 
 
 def _point_segment(p, a, b) -> float:

@@ -10,6 +10,7 @@ from dfgym._jit import njit
 from dfgym.danger_field import _as_float_array
 from dfgym.gains import FieldGain
 from dfgym.policies.base import Policy
+from dfgym.robots import ROBOTS
 
 
 def _gain(name: str, value) -> float | FieldGain:
@@ -36,7 +37,8 @@ class PassivityController(Policy):
     terms D = -K_D qd - beta dDF/dqd^T (qd^T D <= 0, Theorem 3.1) are scaled down where one step
     would take |qd| past its minimum along D (overshoot): by min(1, max(0, -qd^T D) / (dt |D|^2)).
     Torque arms keep the continuous-time law (PyBullet integrates the full dynamics there;
-    see the README's "Not done yet").
+    see the README's "Not done yet"). An eps below the robot spec's ``min_eps`` (the smallest
+    measured stable: planar 1e-3, IRB-140 0.1, Panda 2.0) is refused (ValueError naming eps).
     """
 
     name = "passivity"
@@ -47,6 +49,12 @@ class PassivityController(Policy):
         super().__init__(robot_model, danger_field_params, action_scale, control_mode, **gains)
         self.alpha = _gain("alpha", self.paper_default("alpha", alpha))
         self.beta = _gain("beta", self.paper_default("beta", beta))
+        spec = ROBOTS.get(self.robot.name)
+        least = None if spec is None else spec.controller.get("min_eps")
+        if least is not None and danger_field_params.eps < least:
+            raise ValueError(f"eps = {danger_field_params.eps}: below {least}, the smallest eps at which the passivity "
+                             f"controller on {self.robot.name!r} was measured stable (docs/measurements.md; below it, it "
+                             f"saturates its commands or runs into kN contacts); pass a larger eps")
 
     def _command(self, obs) -> np.ndarray:
         q, qd, points = obs["q"], _as_float_array("qd", obs["qd"]), obs["points"]

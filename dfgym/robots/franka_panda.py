@@ -65,6 +65,7 @@ SPEC = RobotSpec(
     home=HOME,
     eps=2.0,  # docs/measurements.md: the only eps of 0.5, 1, 2 at which the held torque law stays passive
     controller=dict(gamma=100.0, k_d=(5.0, 5.0, 5.0, 5.0, 0.5, 0.5, 0.125), k_p=0.5, k_o=0.02, zeta=0.1,
-                    alpha=FieldGain(0.05), beta=FieldGain(0.05), influence_distance=0.5, repulsion_gain=1000.0),
+                    alpha=FieldGain(0.05), beta=FieldGain(0.05), influence_distance=0.5, repulsion_gain=1000.0,
+                    min_eps=2.0),
     human_cell=HUMAN_CELL,
 )
