@@ -139,9 +139,7 @@ def pfl_check(steps: Sequence[int], regions: Sequence[str], speeds: Sequence[flo
     if not (len(steps) == len(regions) == len(speeds)):
         raise ValueError(f"steps, regions and speeds must have one entry per contact, "
                          f"got {len(steps)}, {len(regions)}, {len(speeds)}")
-    unknown = sorted(set(regions) - set(REGIONS))
-    if unknown:
-        raise ValueError(f"regions must be ISO/TS 15066 regions {sorted(REGIONS)}, got {unknown}")
+    _check_regions(regions)
     limits = {region: max_relative_speed(region, m_r) for region in set(regions)}
     head = np.array([r in TRANSIENT_NOT_PERMITTED for r in regions], dtype=bool)
     v_max = np.array([limits[r] for r in regions], dtype=np.float64)
@@ -176,26 +174,27 @@ def pfl_force_check(steps: Sequence[int], bodies: Sequence[int], regions: Sequen
     if not (len(steps) == len(bodies) == len(regions) == len(forces)):
         raise ValueError(f"steps, bodies, regions and forces must have one entry per contact, got "
                          f"{len(steps)}, {len(bodies)}, {len(regions)}, {len(forces)}")
-    unknown = sorted(set(regions) - set(REGIONS))
-    if unknown:
-        raise ValueError(f"regions must be ISO/TS 15066 regions {sorted(REGIONS)}, got {unknown}")
-    totals: dict[tuple[int, int], float] = {}
-    region_of: dict[tuple[int, int], str] = {}
-    for step, body, region, force in zip(steps.tolist(), bodies.tolist(), regions, forces.tolist()):
-        totals[step, body] = totals.get((step, body), 0.0) + force
-        region_of[step, body] = region
+    _check_regions(regions)
+    totals: dict[tuple[int, int, str], float] = {}  # (step, body, its region) -> summed force
+    for key, force in zip(zip(steps.tolist(), bodies.tolist(), regions), forces.tolist()):
+        totals[key] = totals.get(key, 0.0) + force
     violating, worst = set(), 0.0
-    for key, total in totals.items():
-        region = region_of[key]
+    for (step, _, region), total in totals.items():
         if region in TRANSIENT_NOT_PERMITTED:
             if total > 0.0:
-                violating.add(key[0])
+                violating.add(step)
             continue
         ratio = total / (TRANSIENT_FACTOR * REGIONS[region].f_max)
         worst = max(worst, ratio)
         if ratio > 1.0:
-            violating.add(key[0])
+            violating.add(step)
     return PflForceResult(violation_steps=len(violating), worst_ratio=worst)
+
+
+def _check_regions(regions: Sequence[str]) -> None:
+    unknown = sorted(set(regions) - set(REGIONS))
+    if unknown:
+        raise ValueError(f"regions must be ISO/TS 15066 regions {sorted(REGIONS)}, got {unknown}")
 
 
 def time_below_separation(distances: Sequence[float], robot_speeds: Sequence[float], dt: float,

@@ -49,14 +49,19 @@ def link_surface_distance(q, obstacles) -> float:
     arm's plane it is a circle). Negative values are penetration depths. The same closed form
     as the env's ``info["min_distance"]`` (:mod:`dfgym.distances`).
     """
-    q = np.asarray(q, dtype=np.float64)
     obstacles = np.asarray(obstacles, dtype=np.float64).reshape(-1, 3)
-    elbow = (LINK_LENGTH * math.cos(q[0]), LINK_LENGTH * math.sin(q[0]), 0.0)
-    tip = (elbow[0] + LINK_LENGTH * math.cos(q[0] + q[1]), elbow[1] + LINK_LENGTH * math.sin(q[0] + q[1]), 0.0)
-    a, b = np.array([(0.0, 0.0, 0.0), elbow]), np.array([elbow, tip])
+    elbow, tip = _elbow_and_tip(q)
+    a, b = np.array([(0.0, 0.0, 0.0), (*elbow, 0.0)]), np.array([(*elbow, 0.0), (*tip, 0.0)])
     centres = np.zeros((len(obstacles), 2, 3))
     centres[:, :, :2] = obstacles[:, None, :2]
     return float(capsules_distance(a, b, np.full(2, LINK_HALF_WIDTH), centres, obstacles[:, 2].copy()))
+
+
+def _elbow_and_tip(q) -> tuple[np.ndarray, np.ndarray]:
+    """The elbow and the end effector (x, y) of the planar arm at ``q`` (eq 16's geometry)."""
+    q1, q12 = float(q[0]), float(q[0]) + float(q[1])
+    elbow = LINK_LENGTH * np.array([math.cos(q1), math.sin(q1)])
+    return elbow, elbow + LINK_LENGTH * np.array([math.cos(q12), math.sin(q12)])
 
 
 @dataclass(frozen=True)
@@ -198,7 +203,7 @@ def draw_concave_scenario(rng: np.random.Generator) -> PlanarScenario | None:
     """
     (lo1, hi1), (lo2, hi2) = Q_LIMITS
     q = (rng.uniform(lo1 + 0.3, hi1 - 0.3), rng.uniform(lo2 + 0.3, hi2 - 0.3))
-    tip = np.array([math.cos(q[0]) + math.cos(q[0] + q[1]), math.sin(q[0]) + math.sin(q[0] + q[1])]) * LINK_LENGTH
+    tip = _elbow_and_tip(q)[1]
     length, direction = rng.uniform(0.8, 1.3), rng.uniform(-math.pi, math.pi)
     way = length * np.array([math.cos(direction), math.sin(direction)])
     goal = tip + way

@@ -69,9 +69,7 @@ class PostsCell(Cell):
         if self.bank is not None:
             self.episode = self.bank[int(rng.integers(len(self.bank)))]
             self._centres[:] = self.episode.points
-            for body, point in zip(self.posts, self._centres):
-                self._world.move(body, point)
-            self._place(self._centres)
+            self._move(self._centres)
             return
         self.episode = self.scenario.perturbed(rng) if self.perturb else self.scenario
         if self.moving:
@@ -88,10 +86,14 @@ class PostsCell(Cell):
         angle = self._frequency * t + self._phase
         points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
         velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
+        self._move(points)
+        return points, velocities
+
+    def _move(self, points: np.ndarray) -> None:
+        """The PyBullet posts and their capsules to ``points``."""
         for body, point in zip(self.posts, points):
             self._world.move(body, point)
         self._place(points)
-        return points, velocities
 
     def _place(self, points: np.ndarray) -> None:
         """The posts' capsule axes: vertical, OBSTACLE_HEIGHT long, centred on ``points``."""

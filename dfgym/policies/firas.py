@@ -4,9 +4,10 @@
 
 added to the attractive gamma U of eq 18; the controller applies -grad(gamma U + U_rep)^T - K_D qd
 (+ g(q) on torque arms), and :func:`firas_descent` runs steepest descent in configuration space
-on section 4's potential (eta = 1, SDF_t = ``sdf_threshold``, 5 by default: the planar case). The repulsion gain eta is 1 in the paper. The threshold SDF_t is either
-given (section 4: 5) or derived from an influence distance rho_0 as in Khatib's FIRAS, whose
-repulsion acts within rho_0 of the obstacle: :func:`influence_threshold`.
+on section 4's potential (eta = 1, SDF_t = ``sdf_threshold``, 5 by default: the planar case).
+The repulsion gain eta is 1 in the paper. The threshold SDF_t is either given (section 4: 5) or
+derived from an influence distance rho_0 as in Khatib's FIRAS, whose repulsion acts within rho_0
+of the obstacle: :func:`influence_threshold`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from dfgym._checks import integer, positive
 from dfgym.danger_field import DangerFieldParams, danger_field, field_of
+from dfgym.distances import capsules_distance
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.planar_scenarios import FIRAS_SDF_THRESHOLD
 from dfgym.policies.attractive import attractive
@@ -59,10 +61,10 @@ def influence_threshold(name: str, urdf_path, ee_frame: str, params: DangerField
     points = a + along * axis + distance * normals[None]  # (5, 16, B, L, 3)
     points = np.moveaxis(points, 2, 0).reshape(len(kins), -1, 3)  # (B, m, 3)
     field = danger_field(params, a, b, ja, jb, np.zeros((len(kins), model.nq)), points)
-    # distance of every point to every segment of its configuration: keep those rho_0 from the nearest
-    rel = points[:, :, None, :] - a[:, None]  # (B, m, L, 3)
-    s = np.clip(np.einsum("bmlx,blx->bml", rel, axis) / np.einsum("blx,blx->bl", axis, axis)[:, None], 0.0, 1.0)
-    nearest = np.linalg.norm(rel - s[..., None] * axis[:, None], axis=-1).min(axis=-1)
+    # keep the points rho_0 from their nearest segment (a point is a capsule of length and radius 0)
+    zero_radii, no_radius = np.zeros(a.shape[1]), np.zeros(1)
+    nearest = np.array([[capsules_distance(a[c], b[c], zero_radii, np.array([[p, p]]), no_radius) for p in points[c]]
+                        for c in range(len(kins))])
     return float(np.median(field.sdf[nearest >= distance - 1e-9]))
 
 

@@ -298,8 +298,7 @@ class VariedWalkIn(WalkInAndLeave):
                  work_heading_range: Sequence[float] = (math.pi - 0.35, math.pi + 0.35),
                  enter_time_range: Sequence[float] = (5.0, 10.0), work_duration_range: Sequence[float] = (20.0, 28.0),
                  speed_range: Sequence[float] = (1.0, 1.6), cell_radius: float = CELL_RADIUS) -> None:
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
+        _generator(rng)
         ranges = {name: _interval(value, name, allow_equal=True) for name, value in (
             ("start_bearing_range", start_bearing_range), ("work_x_range", work_x_range),
             ("work_y_range", work_y_range), ("work_heading_range", work_heading_range),
@@ -386,8 +385,7 @@ class RandomWalk(Script):
                  y_range: Sequence[float] = (-1.3, 1.1), keep_out_radius: float = 1.0,
                  max_speed: float = MAX_SPEED, n_terms: int = 4,
                  period_range: Sequence[float] = (4.0, 16.0)) -> None:
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
+        _generator(rng)
         (x_lo, x_hi), (y_lo, y_hi) = _interval(x_range, "x_range"), _interval(y_range, "y_range")
         p_lo, p_hi = _interval(period_range, "period_range", allow_equal=True)
         if p_lo <= 0.0:
@@ -505,6 +503,11 @@ def _arm_ik(skeleton: Skeleton, pose: list[float], arm: str, goal: tuple[float, 
 
 def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def _generator(rng) -> None:
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
 
 
 def _finite(value: float, name: str) -> None:
