@@ -86,7 +86,8 @@ class RobotModel:
                 link.remove(collision)
         self.model = pin.buildModelFromXML(ElementTree.tostring(urdf, encoding="unicode"))
         self._data = self.model.createData()
-        self._last: tuple[bytes, KinematicsResult] | None = None  # the latest kinematics, by q's bytes
+        self._key: bytes | None = None  # the bytes of the latest q, and what was computed at it
+        self._memo: dict[str, object] = {}
         model = self.model
         n = model.nq
         if not model.existFrame(ee_frame):
@@ -137,9 +138,6 @@ class RobotModel:
         #: bound (m) of every wire-model point's distance from the base: the first point's
         #: distance plus the segment lengths (constant along a serial chain)
         self.reach = float(np.linalg.norm(wire[0]) + np.linalg.norm(np.diff(wire, axis=0), axis=1).sum())
-        upper = np.triu_indices(n, 1)  # flat indices of the strict upper / lower triangles
-        self._upper = np.ravel_multi_index(upper, (n, n))
-        self._lower = np.ravel_multi_index(upper[::-1], (n, n))
 
     def _match_capsules(self, capsules, points: np.ndarray) -> np.ndarray:
         """Radius of each wire-model segment, from the collision capsule that lies on it (at
@@ -176,20 +174,29 @@ class RobotModel:
             x = np.asarray(x, dtype=np.float64)
         if x.shape != self._shape:
             raise ValueError(f"{arg} must have shape ({self.nq},), got shape {x.shape}")
-        if not math.isfinite(x @ x) and not np.isfinite(x).all():  # the dot product is faster
+        if not math.isfinite(sum(x.tolist())) and not np.isfinite(x).all():  # the sum is faster
             raise ValueError(f"{arg} must be finite, got {x}")
         return x
+
+    def _at(self, q: np.ndarray) -> tuple[np.ndarray, dict[str, object]]:
+        """q checked, and what was computed at it: within one env step the env, the policy and
+        the evaluation's recorder read the same configuration, so the kinematics, B(q) and g(q)
+        of the latest q (bit for bit) are kept, not recomputed."""
+        if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.shape == self._shape and q.tobytes() == self._key:
+            return q, self._memo  # checked when it was first seen
+        q = self._check(q, "q")
+        self._key, self._memo = q.tobytes(), {}
+        return q, self._memo
 
     def kinematics(self, q: np.ndarray) -> KinematicsResult:
         """Wire model, its Jacobians and the end-effector pose and Jacobian, in one pass.
 
-        The same q as the previous call (bit for bit) returns the previous result: within one
-        env step the env, the policy and the evaluation's recorder read the same configuration.
+        The same q as the previous call (bit for bit) returns the previous result.
         """
-        q = self._check(q, "q")
-        key = q.tobytes()
-        if self._last is not None and self._last[0] == key:
-            return self._last[1]
+        q, memo = self._at(q)
+        result = memo.get("kinematics")
+        if result is not None:
+            return result
         pin.computeJointJacobians(self.model, self._data, q)  # also runs forward kinematics
         pin.updateFramePlacement(self.model, self._data, self._ee_id)
         points = np.array(self._point_views)
@@ -197,17 +204,9 @@ class RobotModel:
         ee_jacobian = np.empty((6, self.nq))
         joint_jacobians = np.array(self._joint_jacobians, order="C")
         _point_jacobians(joint_jacobians, points, self._point_columns, jp, ee_jacobian)
-        result = KinematicsResult(
-            a=points[:-1],
-            b=points[1:],
-            ja=jp[:-1],
-            jb=jp[1:],
-            ee_position=points[-1],
-            ee_rotation=self._ee_rotation_view.copy(),
-            ee_jacobian=ee_jacobian,
-            joint_jacobians=joint_jacobians,
-        )
-        self._last = (key, result)
+        # a, b, ja, jb, ee_position, ee_rotation, ee_jacobian, joint_jacobians
+        result = memo["kinematics"] = KinematicsResult(points[:-1], points[1:], jp[:-1], jp[1:], points[-1],
+                                                       self._ee_rotation_view.copy(), ee_jacobian, joint_jacobians)
         return result
 
     def moving_joints(self, link: str) -> int:
@@ -236,11 +235,15 @@ class RobotModel:
         return self.kinematics(q).ee_jacobian
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Inertia matrix B(q) of eq 8, (n, n), symmetric positive definite."""
-        q = self._check(q, "q")
-        b = pin.crba(self.model, self._data, q).copy()  # upper triangle only
-        flat = b.reshape(-1)
-        flat[self._lower] = flat[self._upper]
+        """Inertia matrix B(q) of eq 8, (n, n), symmetric positive definite; read-only (the same
+        array again for the same q)."""
+        q, memo = self._at(q)
+        b = memo.get("mass_matrix")
+        if b is None:
+            b = np.empty((self.nq, self.nq))
+            _symmetric_from_upper(pin.crba(self.model, self._data, q), b)  # crba fills the upper triangle
+            b.flags.writeable = False
+            memo["mass_matrix"] = b
         return b
 
     def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -250,9 +253,22 @@ class RobotModel:
         return pin.computeCoriolisMatrix(self.model, self._data, q, qd).copy()
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        """Gravity torques g(q) of eq 8, (n,)."""
-        q = self._check(q, "q")
-        return pin.computeGeneralizedGravity(self.model, self._data, q).copy()
+        """Gravity torques g(q) of eq 8, (n,); read-only (the same array again for the same q)."""
+        q, memo = self._at(q)
+        g = memo.get("gravity")
+        if g is None:
+            g = pin.computeGeneralizedGravity(self.model, self._data, q).copy()
+            g.flags.writeable = False
+            memo["gravity"] = g
+        return g
+
+@njit
+def _symmetric_from_upper(upper, out) -> None:
+    """``out`` = the symmetric matrix whose upper triangle is ``upper``'s."""
+    for i in range(upper.shape[0]):
+        for j in range(i, upper.shape[0]):
+            out[i, j] = out[j, i] = upper[i, j]
+
 
 @njit
 def _point_jacobians(joint_jacobians, points, columns, jp, ee_jacobian) -> None:

@@ -134,10 +134,14 @@ class RandomPolicy:
     def __init__(self, action_space: gym.spaces.Box, seed: int) -> None:
         self._space = action_space
         self._rng = np.random.default_rng(seed)
+        # rng.uniform(low, high) is low + (high - low) U in float64, U = rng.random(): the same
+        # numbers, without its per-call checks of the bounds
+        self._low = action_space.low.astype(np.float64)
+        self._range = action_space.high.astype(np.float64) - self._low
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        low, high = self._space.low, self._space.high
-        return self._rng.uniform(low, high).astype(self._space.dtype), state
+        uniform = self._low + self._range * self._rng.random(self._low.shape)
+        return uniform.astype(self._space.dtype), state
 
 
 class SB3Policy:

@@ -46,7 +46,7 @@ class EpisodeRecorder:
     """Collects one episode: call :meth:`reset` with the reset observation, :meth:`step` after each step."""
 
     def __init__(self, env, storage) -> None:
-        self._env = env.unwrapped  # for its surface_distance after each step
+        self._env = env.unwrapped  # for its surface_distance and contacts after each step
         contract = self._env.contract
         self._storage = storage  # obs -> V of eq 10, or None: V is not recorded
         self._model = contract.robot_model
@@ -75,8 +75,8 @@ class EpisodeRecorder:
         s["contact_force"].append(float(info["contact_force"]))
         s["danger_field"].append(float(info["danger_field"]))
         s["compute_seconds"].append(compute_seconds)
-        s["static_field"].append(float(obs["sdf"].sum()))
-        s["kinetic_field"].append(float(obs["ddf"].sum()))
+        s["static_field"].append(sum(obs["sdf"].tolist()))
+        s["kinetic_field"].append(sum(obs["ddf"].tolist()))
         for key in self._kinds:
             s[key].append(float(info[key]))
         if self._human is not None:
@@ -129,7 +129,7 @@ class EpisodeRecorder:
         st["new_goal"].append(goal != self._goal)
         self._goal = goal
         if self._torque:
-            t_ext = self._arm.contact_torque(obs["q"])
+            t_ext = self._arm.contact_torque(obs["q"], self._env.contacts)
         else:
             t_ext = kin.ee_jacobian.T @ obs["wrench"]
         st["power"].append(float(qd @ t_ext))
@@ -158,7 +158,7 @@ class EpisodeRecorder:
         near the human before the step)."""
         regions = self._human.regions
         (links0, human0), (links, human) = before, after
-        for c in self._arm.contacts():
+        for c in self._env.contacts:
             if c[2] not in regions:
                 continue
             point = np.asarray(c[5])

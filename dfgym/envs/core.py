@@ -254,7 +254,7 @@ class DangerFieldEnv(gym.Env, EzPickle):
             "q": q, "qd": qd, "goal": self.task.goal_observation(),
             "points": points.copy(), "points_vel": points_vel.copy(), "sdf": sdf, "ddf": ddf,
         }
-        contacts = self.arm.contacts()
+        contacts = self.contacts = self.arm.contacts()
         if self._has_wrench:
             obs["wrench"] = self.arm.wrench(contacts, WRENCH_RANGE)
         total = sum(sdf.tolist()) + sum(ddf.tolist())
@@ -296,6 +296,8 @@ class DangerFieldEnv(gym.Env, EzPickle):
 
     surface_distance: float
     """The robot-to-cell surface distance (m) at the last reset or step, not capped."""
+    contacts: tuple
+    """PyBullet's contact points on the robot at the last reset or step (:meth:`SimArm.contacts`)."""
 
     def render(self):
         self._check_open()

@@ -38,14 +38,32 @@ class AttractiveTerm(NamedTuple):
 def attractive(kin: KinematicsResult, goal: np.ndarray, k_p: float, k_o: float, zeta: float) -> AttractiveTerm:
     """U and -(grad U)^T of eq 18-19 for a goal of size 2, 3 or 7 (see the module docstring)."""
     size = goal.shape[0]
+    minus_gradient, e_p = np.empty(kin.ee_jacobian.shape[1]), np.empty(min(size, 3))
+    goal = np.array(goal, dtype=np.float64)  # C-contiguous and writeable: one compiled signature
     if size == 7:
-        minus_gradient, e_p = np.empty(kin.ee_jacobian.shape[1]), np.empty(3)
-        potential = _pose_terms(kin.ee_position, kin.ee_rotation, np.array(goal, dtype=np.float64),
-                                kin.ee_jacobian, k_p, k_o, zeta, minus_gradient, e_p)
-        return AttractiveTerm(potential, minus_gradient, e_p)
-    e_p = goal - kin.ee_position[:size]
-    s = k_p * (e_p @ e_p)
-    return AttractiveTerm(0.5 * s / (s + zeta), (zeta / (s + zeta) ** 2) * ((k_p * e_p) @ kin.ee_jacobian[:size]), e_p)
+        potential = _pose_terms(kin.ee_position, kin.ee_rotation, goal, kin.ee_jacobian, k_p, k_o, zeta,
+                                minus_gradient, e_p)
+    else:
+        potential = _point_terms(kin.ee_position, goal, kin.ee_jacobian, k_p, zeta, minus_gradient, e_p)
+    return AttractiveTerm(potential, minus_gradient, e_p)
+
+
+@njit
+def _point_terms(position, goal, jac, k_p, zeta, minus_gradient, e_p) -> float:
+    """Eq 18-19 for a position goal of size 2 (planar: x, y) or 3: U, and -(grad U)^T into
+    ``minus_gradient`` and the position error into ``e_p``."""
+    s = 0.0
+    for i in range(goal.shape[0]):
+        e_p[i] = goal[i] - position[i]
+        s += e_p[i] * e_p[i]
+    s *= k_p
+    factor = zeta / (s + zeta) ** 2
+    for j in range(jac.shape[1]):
+        total = 0.0
+        for i in range(goal.shape[0]):
+            total += k_p * e_p[i] * jac[i, j]
+        minus_gradient[j] = factor * total
+    return 0.5 * s / (s + zeta)
 
 
 @njit

@@ -14,6 +14,8 @@ the planar arm, section 6 for the IRB-140).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from dfgym._checks import positive
@@ -155,7 +157,8 @@ class Policy:
 
     def _finite(self, result: np.ndarray, obs: dict) -> np.ndarray:
         """``result``, or ValueError naming the first non-finite observation key."""
-        if np.isfinite(result).all():
+        flat = result.reshape(-1)
+        if math.isfinite(flat @ flat) or np.isfinite(flat).all():  # the dot product is faster
             return result
         for key in self._keys:
             if not np.isfinite(obs[key]).all():
@@ -174,7 +177,8 @@ class Policy:
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """SB3's signature: normalised action clip(command / action_scale, -1, 1), and ``state``."""
-        return np.clip(self.command(obs) / self.action_scale, -1.0, 1.0), state
+        action = self.command(obs) / self.action_scale
+        return np.minimum(np.maximum(action, -1.0, out=action), 1.0, out=action), state  # np.clip, faster
 
     def storage(self, obs, check: bool = True) -> np.ndarray | float:
         """Storage function V of eq 10: gamma U + 1/2 qd^T B qd (B = I on acceleration arms,
@@ -198,7 +202,16 @@ class Policy:
         return 0.0
 
     def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
-        return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
+        """Eq 18-19 at ``kin``; the command and the storage function of one step share it."""
+        key = goal.tobytes()
+        memo = self._attractive_memo
+        if memo is not None and memo[0] is kin and memo[1] == key:
+            return memo[2]
+        term = attractive(kin, goal, self.k_p, self.k_o, self.zeta)
+        self._attractive_memo = (kin, key, term)
+        return term
+
+    _attractive_memo: tuple[KinematicsResult, bytes, AttractiveTerm] | None = None
 
     def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray) -> np.ndarray:
         """-grad(potential) - K_D qd, compensated (:meth:`_compensated`)."""

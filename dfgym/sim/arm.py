@@ -150,12 +150,14 @@ class SimArm:
                                  physicsClientId=self._cid)
         return {link: (np.asarray(s[0]), np.asarray(s[6]), np.asarray(s[7])) for link, s in zip(links, states)}
 
-    def contact_torque(self, q: np.ndarray) -> np.ndarray:
+    def contact_torque(self, q: np.ndarray, contacts: tuple | None = None) -> np.ndarray:
         """T_ext (n,), model joint order: the sum over the contact points on the robot's links
         of J_p(q)^T f, f the normal plus friction force on the robot and J_p the point Jacobian
-        from Pinocchio's world joint Jacobians (:class:`dfgym.models.KinematicsResult`)."""
+        from Pinocchio's world joint Jacobians (:class:`dfgym.models.KinematicsResult`).
+        ``contacts``: :meth:`contacts` at this state, if already queried."""
         torque = np.zeros(self.model.nq)
-        rows = [(self._moved_by[c[3]], *c[5], *_contact_force(c)) for c in self.contacts()
+        rows = [(self._moved_by[c[3]], *c[5], c[9], *c[7], c[10], *c[11], c[12], *c[13])
+                for c in (self.contacts() if contacts is None else contacts)
                 if c[2] != self.body and c[3] != -1]  # the fixed base takes no joint torque
         if rows:
             _add_contact_torques(self.model.kinematics(q).joint_jacobians, np.array(rows), torque)
@@ -169,12 +171,17 @@ def _contact_force(c) -> np.ndarray:
 
 @njit
 def _add_contact_torques(joint_jacobians, rows, torque) -> None:
-    """torque += J_p^T f for each row (k, p (3), f (3)) of a point p moved by the first k
-    joints: (v_i + w_i x p) . f = v_i . f + w_i . (p x f) per joint i (world joint Jacobians)."""
+    """torque += J_p^T f for each row (k, p (3), f_n, n (3), f_1, d_1 (3), f_2, d_2 (3)) of a
+    point p moved by the first k joints, f = f_n n + f_1 d_1 + f_2 d_2 (normal and frictions):
+    (v_i + w_i x p) . f = v_i . f + w_i . (p x f) per joint i (world joint Jacobians)."""
     for r in range(rows.shape[0]):
-        px, py, pz, fx, fy, fz = rows[r, 1], rows[r, 2], rows[r, 3], rows[r, 4], rows[r, 5], rows[r, 6]
+        row = rows[r]
+        px, py, pz = row[1], row[2], row[3]
+        fx = row[4] * row[5] + row[8] * row[9] + row[12] * row[13]
+        fy = row[4] * row[6] + row[8] * row[10] + row[12] * row[14]
+        fz = row[4] * row[7] + row[8] * row[11] + row[12] * row[15]
         mx, my, mz = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx
-        for i in range(int(rows[r, 0])):
+        for i in range(int(row[0])):
             j = joint_jacobians[:, i]
             torque[i] += j[0] * fx + j[1] * fy + j[2] * fz + j[3] * mx + j[4] * my + j[5] * mz
 
