@@ -237,11 +237,20 @@ DAMPING_SAMPLES = 512
 """Configurations, uniform in the joint limits (seed 0), at which :data:`HELD_DAMPING_LIMIT` is checked."""
 
 
+_HELD_DAMPING_WORST: dict[tuple[str, str, bytes], float] = {}
+"""max eig(B(q)^-1 K_D) over the samples, by (URDF, end-effector frame, K_D): computed once per
+process (~10 ms), not for every policy built (two per evaluated episode)."""
+
+
 def _check_held_damping(robot: RobotModel, k_d: np.ndarray, dt: float) -> None:
     """ValueError naming k_d if dt max eig(B(q)^-1 K_D) >= HELD_DAMPING_LIMIT at some sampled q."""
-    rng = np.random.default_rng(0)
-    worst = max(float(np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(q), k_d)).real.max())
-                for q in rng.uniform(robot.q_lower, robot.q_upper, (DAMPING_SAMPLES, robot.nq)))
+    key = (str(robot.urdf_path), robot.ee_frame, k_d.tobytes())
+    worst = _HELD_DAMPING_WORST.get(key)
+    if worst is None:
+        rng = np.random.default_rng(0)
+        worst = _HELD_DAMPING_WORST[key] = max(
+            float(np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(q), k_d)).real.max())
+            for q in rng.uniform(robot.q_lower, robot.q_upper, (DAMPING_SAMPLES, robot.nq)))
     if dt * worst >= HELD_DAMPING_LIMIT:
         raise ValueError(f"k_d: held for control_dt = {dt} s, dt max eig(B(q)^-1 K_D) reaches {dt * worst:.2f} "
                          f">= {HELD_DAMPING_LIMIT} on {robot.name!r} (over {DAMPING_SAMPLES} configurations): the "
