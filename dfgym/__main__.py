@@ -42,6 +42,26 @@ seeds and options, whatever --jobs; timing.csv (controller compute time) is not.
 """
 
 
+DEFAULT_SWEEP_EPISODES = 5
+"""Seeds 0..4 per point when neither --episodes nor --seeds is given."""
+
+SWEEP_HELP = """\
+Run one policy on one env at every point of a parameter grid (or of a seeded random sample),
+each point over the same seeds, with the executor of dfgym eval (--jobs or --ray). Writes
+DIR/sweep.csv (a row per point: its parameters, each metric's mean and 95% interval, whether it
+is on the Pareto front), DIR/pareto.png (time to goal against --safety, the non-dominated points
+marked) and DIR/episodes.csv (a row per episode), each episode kept as it finishes
+(resumable with --resume).
+
+A key the env takes (eps, and its cell's and task's keywords) goes to the env; any other to the
+policy (alpha, beta, k_d, influence_distance, ...). Every point is built once before any episode
+runs, so a bad key or value fails at once. Example:
+
+  dfgym sweep --env PlanarRandom-v1 --policy passivity --param eps=0.05,0.1,0.2 \\
+      --param alpha=1,5,25 --episodes 10 --out sweep-planar
+"""
+
+
 def _list(seeds: Sequence[int]) -> str:
     return ", ".join(map(str, seeds))
 
@@ -68,11 +88,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="keyword arguments of every env (VALUE a Python literal, else a string), e.g. eps=0.3")
     ev.add_argument("--policy-params", nargs="+", default=[], metavar="KEY=VALUE",
                     help="parameters of the built-in controllers, e.g. alpha=2.0 k_d=20")
-    ev.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel episode processes (default: CPU count)")
-    ev.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
-                    help="run the episodes as Ray tasks: on a local Ray instance of --jobs CPUs, or with ADDRESS "
-                         "(auto or host:port) on a running cluster (pip install 'dfgym[ray]')")
-    ev.add_argument("--max-steps", type=int, metavar="N", help="cap every episode at N env steps (default: each env's time limit)")
+    _executor_arguments(ev)
     ev.add_argument("--out", type=Path, metavar="DIR", help="write CSV, JSON, Markdown table and plots here "
                     "(and each episode as it finishes, in DIR/episodes)")
     ev.add_argument("--resume", action="store_true", help="continue the interrupted run in --out DIR: keep its "
@@ -81,11 +97,39 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--intervals", action="store_true", help="print 95%% intervals in the terminal tables too")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.set_defaults(handler=eval_command, subparser=ev)
+    sw = commands.add_parser("sweep", help="run one policy over a grid or sample of env/policy parameters",
+                             description=SWEEP_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sw.add_argument("--env", required=True, metavar="ID", help="env id, e.g. PlanarRandom-v1")
+    sw.add_argument("--policy", required=True, metavar="P", help="as for dfgym eval; parameters only for built-in controllers")
+    sw.add_argument("--param", action="append", required=True, metavar="KEY=VALUES",
+                    help="KEY=V1,V2,... (a grid axis) or KEY=LOW:HIGH[:log] (with --sample); repeatable")
+    sw.add_argument("--sample", type=int, metavar="N", help="N points drawn at random instead of the grid")
+    sw.add_argument("--sample-seed", type=int, default=0, metavar="S", help="seed of --sample (default 0)")
+    sweep_seeds = sw.add_mutually_exclusive_group()
+    sweep_seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 per point (default {DEFAULT_SWEEP_EPISODES})")
+    sweep_seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
+    sw.add_argument("--safety", default="min_distance", metavar="METRIC",
+                    help="safety metric of the Pareto front against the time to goal (default min_distance; "
+                         "e.g. peak_danger_field, near_speed)")
+    _executor_arguments(sw)
+    sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="write sweep.csv, pareto.png and the eval files here")
+    sw.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out DIR")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(handler=sweep_command, subparser=sw)
     tr = commands.add_parser("train", help="train an SB3 agent (PPO, SAC, PPO-Lagrangian) on a dfgym env",
                              description=_train_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     _train_arguments(tr)
     tr.set_defaults(handler=train_command, subparser=tr)
     return parser
+
+
+def _executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """--jobs, --ray and --max-steps, shared by eval and sweep."""
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel episode processes (default: CPU count)")
+    parser.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                        help="run the episodes as Ray tasks: on a local Ray instance of --jobs CPUs, or with ADDRESS "
+                             "(auto or host:port) on a running cluster (pip install 'dfgym[ray]')")
+    parser.add_argument("--max-steps", type=int, metavar="N", help="cap every episode at N env steps (default: each env's time limit)")
 
 
 def _train_help() -> str:
@@ -244,12 +288,9 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
         # named agents go where --env says; the default line-up keeps each agent on its own env
         pairs = _pairs(env_ids, [policy_specs.parse_policy(p) for p in names],
                        envs_given=bool(args.env) and bool(args.policy))
-        if args.episodes is not None and args.episodes < 1:
-            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
-        if args.jobs < 1:
-            raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-        if args.max_steps is not None and args.max_steps < 1:
-            raise ValueError(f"--max-steps must be >= 1, got {args.max_steps}")
+        _check_run_options(args)
+        if args.video and args.out is None:
+            raise ValueError("--video needs --out DIR")
         env_kwargs = _key_values("--env-kwargs", args.env_kwargs)
         policy_params = _key_values("--policy-params", args.policy_params)
         if policy_params:
@@ -257,16 +298,6 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
                      for e, s in pairs]
         if env_kwargs or policy_params:
             _check_make(pairs, env_kwargs)
-        if args.seeds is not None and (min(args.seeds) < 0 or len(set(args.seeds)) < len(args.seeds)):
-            raise ValueError(f"--seeds must be distinct integers >= 0, got {_list(args.seeds)}")
-        if args.video and args.out is None:
-            raise ValueError("--video needs --out DIR")
-        if args.resume and args.out is None:
-            raise ValueError("--resume needs --out DIR")
-        if args.out is not None:
-            _check_out(args.out)
-        if args.ray is not None and importlib.util.find_spec("ray") is None:
-            raise ValueError("--ray needs Ray: pip install 'dfgym[ray]'")
         _check_sb3(pairs)
     except ValueError as error:
         parser.error(str(error))
@@ -316,6 +347,72 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
         for r in results:
             if r.video:
                 print(f"wrote {r.video}")
+    return 0
+
+
+def _check_run_options(args: argparse.Namespace) -> None:
+    """ValueError naming the first bad option shared by eval and sweep (before any episode)."""
+    if args.episodes is not None and args.episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seeds is not None and (min(args.seeds) < 0 or len(set(args.seeds)) < len(args.seeds)):
+        raise ValueError(f"--seeds must be distinct integers >= 0, got {_list(args.seeds)}")
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise ValueError(f"--max-steps must be >= 1, got {args.max_steps}")
+    if args.resume and args.out is None:
+        raise ValueError("--resume needs --out DIR")
+    if args.out is not None:
+        _check_out(args.out)
+    if args.ray is not None and importlib.util.find_spec("ray") is None:
+        raise ValueError("--ray needs Ray: pip install 'dfgym[ray]'")
+
+
+def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """Run ``dfgym sweep``; return the exit status."""
+    import dfgym
+    from dfgym import policy_specs, sweep
+    from dfgym.evaluation import run
+    from dfgym.report import format_table
+
+    try:
+        env_id = _env_id(args.env, dfgym.ENV_IDS)
+        spec = policy_specs.parse_policy(args.policy)
+        _check_run_options(args)
+        if args.safety not in sweep.SAFETY_METRICS:
+            raise ValueError(f"--safety {args.safety!r}: one of {', '.join(sweep.SAFETY_METRICS)}")
+        axes = [sweep.parse_axis(text) for text in args.param]
+        values = sweep.points(axes, args.sample, args.sample_seed)
+        _check_sb3([(env_id, spec)])
+        routed = [sweep.route(env_id, spec, point) for point in values]
+    except ValueError as error:
+        parser.error(str(error))
+    seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_SWEEP_EPISODES))
+    tasks = sweep.tasks(env_id, spec, routed, seeds, args.max_steps)
+    from dfgym.episode_log import EpisodeLog
+
+    try:
+        log = EpisodeLog(args.out, tasks, args.resume)
+    except ValueError as error:
+        parser.error(str(error))
+    start = time.perf_counter()
+    results = run(tasks, jobs=args.jobs, progress=not args.no_progress, ray_address=args.ray, finished=log.finished(),
+                  on_result=log.add)
+    wall = time.perf_counter() - start
+    keys = [a.key for a in axes]
+    summary = sweep.summarise(results, len(values))
+    front = sweep.pareto_front([s["time_to_goal"].mean for s in summary], [s[args.safety].mean for s in summary],
+                               args.safety in sweep.HIGHER_IS_SAFER)
+    rows = {f"{i}{'*' if front[i] else ''} " + " ".join(f"{k}={v[k]!r}" for k in keys): s
+            for i, (v, s) in enumerate(zip(values, summary))}
+    print(f"{env_id}, {spec.label}: {len(values)} points x seeds {_list(seeds)}; mean over seeds")
+    print(f"* on the Pareto front of time to goal against {args.safety}")
+    print()
+    print(format_table(env_id, rows, markdown=False, interval=False))
+    where = f"{args.jobs} job(s)" if args.ray is None else f"Ray ({args.ray})"
+    print(f"{len(results)} episodes in {wall:.1f} s with {where}")
+    for path in sweep.write_sweep(args.out, keys, values, results, summary, args.safety):
+        print(f"wrote {path}")
     return 0
 
 

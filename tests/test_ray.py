@@ -53,6 +53,19 @@ def test_eval_on_ray_writes_the_episodes_of_the_local_executor(tmp_path):
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
 
 
+def test_sweep_on_ray_writes_the_points_of_the_local_executor(tmp_path):
+    sweep = ["sweep", "--env", "PlanarReach-v1", "--policy", "passivity", "--param", "alpha=1,5", "--param",
+             "eps=0.1,0.2", "--episodes", "2", "--max-steps", "100", "--no-progress", "--jobs", "2"]
+    assert main([*sweep, "--out", str(tmp_path / "local")]) == 0
+    out = in_private_network(f"""
+        from dfgym.__main__ import main
+        assert main({[*sweep, "--ray", "--out", str(tmp_path / "ray")]!r}) == 0
+        """, tmp_path)
+    assert "8 episodes" in out and "with Ray (local)" in out
+    for name in ("sweep.csv", "episodes.csv"):
+        assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
+
+
 def test_ray_is_named_when_missing(monkeypatch, capsys):
     import importlib.util
 
