@@ -117,14 +117,34 @@ def parse_policy(spec: str) -> PolicySpec:
     return PolicySpec(name=spec)
 
 
+_ALGO_MARKERS = (("clip_range", "ppo"), ("target_entropy", "sac"), ("policy_delay", "td3"), ("gae_lambda", "a2c"))
+"""An attribute SB3 saves for one algorithm only (in this order: PPO also saves gae_lambda)."""
+
+
+def saved_algo(path: str) -> str | None:
+    """The SB3 algorithm a model file was saved by, read from its ``data`` entry (JSON; nothing
+    is unpickled), or None if the file does not say."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            keys = set(json.loads(archive.read("data")))
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError):
+        return None
+    return next((algo for key, algo in _ALGO_MARKERS if key in keys), None)
+
+
 def load_sb3(path: str, algo: str):
-    """Load an SB3 model (on the CPU); ValueError if the file is not a valid ``algo`` model."""
+    """Load an SB3 model (on the CPU); ValueError if the file is not a valid ``algo`` model
+    (also when it holds another algorithm's model, Dict observations or not)."""
     import stable_baselines3
 
+    saved = saved_algo(path)
+    if saved is not None and saved != algo.lower():
+        raise ValueError(f"--policy {path}:{algo}: the file holds a {saved.upper()} model; use {path}:{saved}")
     cls = getattr(stable_baselines3, algo.upper())
     try:
         return cls.load(path, device="cpu")
-    except (zipfile.BadZipFile, KeyError, ValueError, EOFError, OSError, RuntimeError, TypeError, AttributeError) as error:
+    except (zipfile.BadZipFile, KeyError, ValueError, EOFError, OSError, RuntimeError, TypeError, AttributeError,
+            AssertionError) as error:
         raise ValueError(f"--policy {path}:{algo}: not a valid Stable-Baselines3 {algo.upper()} model ({type(error).__name__}: {error})") from None
 
 
