@@ -72,6 +72,14 @@ def _storage_function(env):
     return functools.partial(Policy.from_env(env).storage, check=False)  # the env's own observations
 
 
+def _caption(time: float, info: dict) -> str:
+    """A video frame's overlay: simulated time, the total danger field and any contact force."""
+    text = f"t = {time:6.2f} s   DF = {info['danger_field']:8.3g}"
+    forces = [f"{key.removeprefix('contact_force_')} {info[key]:.0f} N" for key in sorted(info)
+              if key.startswith("contact_force_") and info[key] > 0.0]
+    return text + ("\ncontact: " + ", ".join(forces) if forces else "")
+
+
 def run_episode(task: EpisodeTask) -> EpisodeResult:
     """Run one episode and compute its metrics."""
     if task.policy.path is not None:
@@ -84,9 +92,11 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
         recorder = EpisodeRecorder(env, _storage_function(env))
         obs, info = env.reset(seed=task.seed)
         recorder.reset(obs, info)
-        frames, every = [], max(1, round(1.0 / (VIDEO_FPS * env.unwrapped.contract.control_dt)))
+        dt = env.unwrapped.contract.control_dt
+        frames, captions, every = [], [], max(1, round(1.0 / (VIDEO_FPS * dt)))
         if task.video_dir:
             frames.append(env.render())
+            captions.append(_caption(0.0, info))
         steps, done = 0, False
         while not done and (task.max_steps is None or steps < task.max_steps):
             start = time.perf_counter()
@@ -98,13 +108,14 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
             recorder.step(obs, info, elapsed)
             if task.video_dir and steps % every == 0:
                 frames.append(env.render())
+                captions.append(_caption(steps * dt, info))
         record = recorder.record()
         video = None
         if task.video_dir:
             from dfgym.video import write_video
 
             name = f"{task.env_id.split('/')[-1]}_{task.policy.label.replace(':', '_')}_seed{task.seed}"
-            video = str(write_video(frames, Path(task.video_dir) / name, fps=VIDEO_FPS))
+            video = str(write_video(frames, Path(task.video_dir) / name, fps=VIDEO_FPS, captions=captions))
     finally:
         env.close()
     series = {

@@ -158,10 +158,18 @@ def write_files(out: Path, results: Sequence[EpisodeResult], summary, notes: Seq
 
 
 _PLOTTED = ("success", "min_distance", "collision_steps", "danger_field_integral", "final_error", "passivity_slack")
+_PLOTTED_WHERE_THEY_DIFFER = ("goals_reached", "peak_contact_force", "peak_force_human")
+"""Also plotted for an env where their means differ between policies (the cycles' goals, forces)."""
+
+
+def _differ(rows: dict[str, dict[str, Interval]], metric: str) -> bool:
+    means = [r[metric].mean for r in rows.values() if math.isfinite(r[metric].mean)]
+    return len(means) > 1 and max(means) > min(means)
 
 
 def plot(out: Path, results: Sequence[EpisodeResult], summary) -> list[Path]:
-    """One PNG per env: bars (mean, 95% interval) of key metrics, and the first seed's danger field."""
+    """One PNG per env: bars (mean, 95% interval where there are two or more seeds) of key
+    metrics, and the first seed's danger field and distance."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -170,22 +178,32 @@ def plot(out: Path, results: Sequence[EpisodeResult], summary) -> list[Path]:
     paths = []
     for env_id, rows in env_tables(summary).items():
         policies = list(rows)
-        fig, axes = plt.subplots(2, 4, figsize=(16, 7), layout="constrained")
-        for ax, m in zip(axes.flat, _PLOTTED):
+        metrics = [*_PLOTTED, *(m for m in _PLOTTED_WHERE_THEY_DIFFER if _differ(rows, m))]
+        columns = (len(metrics) + 3) // 2
+        fig, axes = plt.subplots(2, columns, figsize=(4 * columns, 7), layout="constrained")
+        panels = list(axes.flat)
+        for ax, m in zip(panels, metrics):
             means = [rows[p][m].mean for p in policies]
-            errors = [0.0 if not math.isfinite(rows[p][m].half_width) else rows[p][m].half_width for p in policies]
-            ax.bar(policies, means, yerr=errors, capsize=4, color="tab:blue", alpha=0.8)
+            errors = [rows[p][m].half_width for p in policies]
+            shown = [e if math.isfinite(e) else 0.0 for e in errors]
+            ax.bar(policies, means, yerr=shown if any(math.isfinite(e) for e in errors) else None, capsize=4,
+                   color="tab:blue", alpha=0.8)
             ax.set_title(COLUMNS[m][0])
             ax.tick_params(axis="x", rotation=30)
-        for ax, key, label in ((axes.flat[6], "danger_field", "danger field"), (axes.flat[7], "min_distance", "min distance (m)")):
+        series = panels[len(metrics):len(metrics) + 2]
+        for ax, key, label in ((series[0], "danger_field", "danger field"), (series[1], "min_distance", "min distance (m)")):
             for p in policies:
                 first = next(r for r in results if r.env_id == env_id and r.policy == p)
                 ax.plot(first.series["time"], first.series[key], label=f"{p} (seed {first.seed})", lw=1)
             ax.set_xlabel("time (s)")
             ax.set_title(label)
             ax.legend(fontsize=7)
-        axes.flat[6].set_yscale("log")
-        fig.suptitle(f"{env_id}: mean and 95% interval over seeds")
+        series[0].set_yscale("log")
+        for ax in panels[len(metrics) + 2:]:
+            ax.axis("off")
+        seeds = min(r["success"].n for r in rows.values())
+        fig.suptitle(f"{env_id}: mean and 95% interval over seeds" if seeds > 1 else
+                     f"{env_id}: one seed, so no intervals (the bars are that seed's values)")
         path = out / f"{env_id.split('/')[-1]}.png"
         fig.savefig(path, dpi=90)
         plt.close(fig)

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import dfgym
@@ -166,3 +167,71 @@ def test_env_kwargs_and_policy_params_reach_the_episodes(tmp_path):
     assert outs["eps"] != outs["default"] and outs["alpha"] != outs["default"]
     assert ",passivity(alpha=0.5),0," in outs["alpha"]  # the row says which parameters it ran
     assert outs["explicit"] == outs["default"]  # eps 0.1 is the planar default
+
+
+def test_video_overlay_shows_time_and_danger_field(tmp_path):
+    """The caption is drawn on each frame (the overlay's pixels differ from the bare frame)
+    and names the time and the danger field; a caption per frame is required."""
+    from PIL import Image
+
+    from dfgym.evaluation import _caption
+    from dfgym.video import write_video
+
+    frames = [np.full((120, 160, 3), 40 * i, dtype=np.uint8) for i in range(3)]
+    captions = [_caption(0.004 * i, {"danger_field": 12.5 + i, "contact_force_human": 3.0 * i}) for i in range(3)]
+    assert captions[0] == "t =   0.00 s   DF =     12.5"
+    assert captions[2].endswith("contact: human 6 N")
+    bare, captioned = write_video(frames, tmp_path / "bare", fps=10), write_video(frames, tmp_path / "on", fps=10,
+                                                                                  captions=captions)
+    with Image.open(bare) as a, Image.open(captioned) as b:
+        assert a.n_frames == b.n_frames == 3
+        a.seek(1)
+        b.seek(1)
+        top_left = (0, 0, 80, 30)
+        assert np.abs(np.asarray(a.convert("RGB").crop(top_left), dtype=int)
+                      - np.asarray(b.convert("RGB").crop(top_left), dtype=int)).max() > 100
+    with pytest.raises(ValueError, match="captions"):
+        write_video(frames, tmp_path / "bad", fps=10, captions=captions[:2])
+
+
+def test_one_seed_plot_says_it_has_no_intervals(tmp_path, monkeypatch):
+    """With one seed the plot draws no interval caps and says why; the cycles' goals and the
+    contact forces are plotted where the policies differ in them."""
+    from dfgym.metrics import mean_interval
+    from dfgym.report import _differ
+
+    rows = {"a": {"goals_reached": mean_interval([8.0])}, "b": {"goals_reached": mean_interval([6.0])},
+            "c": {"goals_reached": mean_interval([float("nan")])}}
+    assert _differ(rows, "goals_reached")
+    rows["b"]["goals_reached"] = mean_interval([8.0])
+    assert not _differ(rows, "goals_reached")
+    from matplotlib.figure import Figure
+
+    titles, save = [], Figure.savefig
+
+    def savefig(fig, *args, **kwargs):
+        titles.append(fig._suptitle.get_text() if fig._suptitle is not None else "")
+        caps = [line for ax in fig.axes for line in ax.lines if line.get_marker() == "_"]
+        titles.append(f"caps {len(caps)}")
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    assert run_cli("--env", ENV, "--policy", "pd", "--policy", "random", "--seeds", "0", "--max-steps", "20",
+                   "--out", str(tmp_path)) == 0
+    assert (tmp_path / "PlanarReach-v1.png").stat().st_size > 10_000
+    assert titles == ["dfgym/PlanarReach-v1: one seed, so no intervals (the bars are that seed's values)", "caps 0"]
+
+
+def test_dict_observation_agent_with_the_wrong_algo_exits_2(tmp_path, capsys):
+    """A Dict-observation PPO file named as another algorithm: one line saying which it holds
+    (SAC's loader would fail deep in its replay buffer; A2C's would load it silently)."""
+    from stable_baselines3 import PPO
+
+    env = gym.make(ENV)
+    PPO("MultiInputPolicy", env, n_steps=32, batch_size=32, n_epochs=1, device="cpu", seed=0).save(tmp_path / "dict")
+    env.close()
+    for algo in ("sac", "td3", "a2c"):
+        err = error_of(capsys, "--env", ENV, "--policy", f"{tmp_path / 'dict.zip'}:{algo}", "--max-steps", "5")
+        assert err.strip().splitlines()[-1].endswith(f"the file holds a PPO model; use {tmp_path / 'dict.zip'}:ppo")
+        assert "Traceback" not in err
+    assert run_cli("--env", ENV, "--policy", f"{tmp_path / 'dict.zip'}:ppo", "--seeds", "0", "--max-steps", "5") == 0
