@@ -73,7 +73,8 @@ def field_along_path(field: Sequence[float], positions) -> float:
     x = _array("positions", positions, ndim=2)
     if x.shape[0] != f.size + 1:
         raise ValueError(f"positions must have one row more than field ({f.size + 1}), got {x.shape[0]}")
-    return float(f @ np.linalg.norm(np.diff(x, axis=0), axis=1))
+    # NumPy's own sum, not a BLAS dot product: its rounding depends on the BLAS thread count
+    return float(np.sum(f * np.linalg.norm(np.diff(x, axis=0), axis=1)))
 
 
 def near_speed(distances: Sequence[float], speeds: Sequence[float], within: float = NEAR_DISTANCE) -> float:

@@ -280,3 +280,23 @@ def test_speed_independent_safety_metrics_on_planar_reach():
     assert 0.67 < slow["sdf_per_metre"] / fast["sdf_per_metre"] < 1.5
     assert fast["near_speed"] > 20.0 * slow["near_speed"]
     assert fast["peak_ddf"] > 10.0 * max(slow["peak_ddf"], 1.0)
+
+
+def test_episode_metrics_do_not_depend_on_the_blas_thread_count(tmp_path):
+    """Ray workers run with one BLAS thread, local workers with several: a BLAS dot product of
+    a long episode's series rounds differently with the thread count, so the metrics must not
+    use one (each value here is computed in a process with 1 and with 2 OpenBLAS threads)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from dfgym import metrics; rng = np.random.default_rng(0); "
+            "print([repr(metrics.field_along_path(rng.random(n), rng.random((n + 1, 3)))) for n in (60000, 200000)])")
+    printed = []
+    for threads in ("1", "2"):
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=threads, OMP_NUM_THREADS=threads)
+        done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == 0, done.stderr
+        printed.append(done.stdout)
+    assert printed[0] == printed[1]
