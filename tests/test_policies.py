@@ -597,35 +597,3 @@ def test_held_dissipation_cannot_overshoot():
         assert np.linalg.norm(qd + dt * out) <= np.linalg.norm(qd)
         capped += t_min < 1.0
     assert 10 < capped < 90  # both cases
-
-
-def test_torque_safety_terms_are_scaled_within_the_limits_not_clipped():
-    """On torque arms the steering and dissipative terms share one factor in [0, 1], the largest
-    that keeps every joint within its torque limit (closed form per joint, checked against a
-    bisection), so the applied steering stays workless and the damping dissipative; commands
-    already within the limits are the plain sum."""
-    from dfgym.policies.passivity import _add_within_limits
-
-    rng = np.random.default_rng(5)
-    n, limit = 7, np.full(7, 10.0)
-    scaled = 0
-    for _ in range(200):
-        qd, grad = rng.normal(size=n), rng.normal(size=n)
-        steer = -10.0 ** rng.uniform(-2, 1) * ((qd @ qd) * grad - (qd @ grad) * qd)
-        dissipation = -(10.0 ** rng.uniform(-1, 2)) * qd
-        base = rng.uniform(-5.0, 5.0, n)
-        out = base.copy()
-        _add_within_limits(steer, dissipation, limit, out)
-        assert np.all(np.abs(out) <= limit + 1e-12)
-        fits = lambda lam: np.all(np.abs(base + lam * (steer + dissipation)) <= limit)  # noqa: E731
-        lo, hi = (1.0, 1.0) if fits(1.0) else (0.0, 1.0)
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
-        lam = (out - base) @ (steer + dissipation) / ((steer + dissipation) @ (steer + dissipation))
-        assert lam == pytest.approx(lo, abs=1e-9)
-        np.testing.assert_allclose(out, base + lam * (steer + dissipation), rtol=0, atol=1e-12)
-        assert qd @ (lam * steer) == pytest.approx(0.0, abs=1e-9 * np.abs(steer).sum() * np.abs(qd).sum())
-        assert qd @ (lam * dissipation) <= 0.0
-        scaled += lam < 1.0
-    assert 20 < scaled < 180  # both cases

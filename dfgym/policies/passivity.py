@@ -37,10 +37,7 @@ class PassivityController(Policy):
     terms D = -K_D qd - beta dDF/dqd^T (qd^T D <= 0, Theorem 3.1) are scaled down where one step
     would take |qd| past its minimum along D (overshoot): by min(1, max(0, -qd^T D) / (dt |D|^2)).
     Torque arms keep the continuous-time law (PyBullet integrates the full dynamics there;
-    see the README's "Not done yet"), with the steering and dissipative terms scaled by one
-    common factor in [0, 1] where the command would exceed the torque limits, so that the env's
-    clipping per joint (which turns the steering term and can make the damping push) does not
-    apply; the factor keeps S workless and D dissipative. An eps below the robot spec's ``min_eps`` (the smallest
+    see the README's "Not done yet"). An eps below the robot spec's ``min_eps`` (the smallest
     measured stable: planar 1e-3, IRB-140 0.1, Panda 2.0) is refused (ValueError naming eps).
     """
 
@@ -69,11 +66,8 @@ class PassivityController(Policy):
             _add_safety_terms(p.eps, p.lambda1, p.lambda2, p.lambda3, kin.a, kin.b, kin.ja, kin.jb, qd,
                               _as_float_array("points", points), *_factor(self.alpha), *_factor(self.beta),
                               steer, dissipation)
-        if self.control_dt is None:
+        if self.control_dt is None or self.control_mode == "torque":
             return out + steer + dissipation
-        if self.control_mode == "torque":
-            _add_within_limits(steer, dissipation, self.action_scale, out)
-            return out
         _add_held(qd, steer, dissipation, self.control_dt, out)
         return out
 
@@ -111,23 +105,6 @@ def _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
             total += ddf_dqd[j, i]
         steer[i] -= alpha * (qd2 * grad[i] - qd_grad * qd[i])
         dissipation[i] -= beta * total
-
-
-@njit
-def _add_within_limits(steer, dissipation, limit, out) -> None:
-    """out += lam (steer + dissipation), lam in [0, 1] the largest with every |out_i| <= limit_i
-    (1 if out is already outside: then the env clips). A common factor keeps the steering
-    workless and the dissipation dissipative, which clipping per joint does not."""
-    lam = 1.0
-    for i in range(out.shape[0]):
-        s = steer[i] + dissipation[i]
-        if abs(out[i]) > limit[i] or s == 0.0:
-            continue
-        bound = (limit[i] - out[i]) / s if s > 0.0 else (-limit[i] - out[i]) / s
-        lam = min(lam, bound)
-    lam = max(lam, 0.0)
-    for i in range(out.shape[0]):
-        out[i] += lam * (steer[i] + dissipation[i])
 
 
 @njit

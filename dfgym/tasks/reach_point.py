@@ -41,9 +41,9 @@ class ReachPoint(Task):
         return (*goal, 0.0)
 
     def status(self, kin, qd) -> tuple[float, bool]:
-        (x, y), (gx, gy) = kin.ee_position[:2].tolist(), self.goal.tolist()
-        error = math.hypot(x - gx, y - gy)
+        offset = kin.ee_position[:2] - self.goal
+        error = math.sqrt(offset @ offset)
         if error >= SUCCESS_TOLERANCE:
             return error, False
-        vx, vy = (kin.ee_jacobian[:2] @ qd).tolist()
-        return error, math.hypot(vx, vy) < SUCCESS_SPEED
+        velocity = kin.ee_jacobian[:2] @ qd
+        return error, math.sqrt(velocity @ velocity) < SUCCESS_SPEED
