@@ -49,9 +49,9 @@ SWEEP_HELP = """\
 Run one policy on one env at every point of a parameter grid (or of a seeded random sample),
 each point over the same seeds, with the executor of dfgym eval (--jobs or --ray). Writes
 DIR/sweep.csv (a row per point: its parameters, each metric's mean and 95% interval, whether it
-is on the Pareto front), DIR/pareto.png (time to goal against --safety, the non-dominated points
-marked) and DIR/episodes.csv (a row per episode), each episode kept as it finishes
-(resumable with --resume).
+is on the Pareto front), DIR/pareto.png (time to goal, a failed seed counted at its episode's
+end, against --safety; the non-dominated points marked) and DIR/episodes.csv (a row per
+episode), each episode kept as it finishes (resumable with --resume).
 
 A key the env takes (eps, and its cell's and task's keywords) goes to the env; any other to the
 policy (alpha, beta, k_d, influence_distance, ...). Every point is built once before any episode
@@ -112,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="safety metric of the Pareto front against the time to goal (default min_distance; "
                          "e.g. peak_danger_field, near_speed)")
     _executor_arguments(sw)
-    sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="write sweep.csv, pareto.png and the eval files here")
+    sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="write sweep.csv, episodes.csv and pareto.png here (and each episode as it finishes)")
     sw.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out DIR")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(handler=sweep_command, subparser=sw)
@@ -384,7 +384,8 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         axes = [sweep.parse_axis(text) for text in args.param]
         values = sweep.points(axes, args.sample, args.sample_seed)
         _check_sb3([(env_id, spec)])
-        routed = [sweep.route(env_id, spec, point) for point in values]
+        env_side = sweep.env_keys(env_id, values[0])
+        routed = [sweep.route(env_id, spec, point, env_side) for point in values]
     except ValueError as error:
         parser.error(str(error))
     seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_SWEEP_EPISODES))
@@ -401,12 +402,11 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     wall = time.perf_counter() - start
     keys = [a.key for a in axes]
     summary = sweep.summarise(results, len(values))
-    front = sweep.pareto_front([s["time_to_goal"].mean for s in summary], [s[args.safety].mean for s in summary],
-                               args.safety in sweep.HIGHER_IS_SAFER)
+    front = sweep.front_of(summary, args.safety)
     rows = {f"{i}{'*' if front[i] else ''} " + " ".join(f"{k}={v[k]!r}" for k in keys): s
             for i, (v, s) in enumerate(zip(values, summary))}
     print(f"{env_id}, {spec.label}: {len(values)} points x seeds {_list(seeds)}; mean over seeds")
-    print(f"* on the Pareto front of time to goal against {args.safety}")
+    print(f"* on the Pareto front of time to goal (failed seeds at their episode's end) against {args.safety}")
     print()
     print(format_table(env_id, rows, markdown=False, interval=False))
     where = f"{args.jobs} job(s)" if args.ray is None else f"Ray ({args.ray})"

@@ -43,10 +43,11 @@ class EpisodeLog:
             try:
                 recorded = json.loads(index.read_text())
             except (OSError, ValueError):
-                raise ValueError(f"--out {out}: {index} is unreadable: not a dfgym eval directory") from None
+                raise ValueError(f"--out {out}: {index} is unreadable: not a dfgym eval or sweep directory") from None
             if recorded != described:
                 raise ValueError(f"--out {out} was written with other options (envs, policies, seeds, "
-                                 "--max-steps or --video): resume it with the same ones, or choose another directory")
+                                 "--max-steps or --video; a sweep's --param, --sample, --sample-seed): resume it with "
+                                 "the same ones, or choose another directory")
         else:
             self.directory.mkdir(parents=True, exist_ok=True)
             _write_atomically(index, json.dumps(described, indent=1).encode())

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from dfgym.evaluation import EpisodeResult, EpisodeTask, aggregate
-from dfgym.metrics import METRIC_NAMES, Interval
+from dfgym.metrics import METRIC_NAMES, Interval, mean_interval
 
 HIGHER_IS_SAFER = ("min_distance",)
 """Safety metrics where more is safer; every other one offered for the front is a cost."""
@@ -62,15 +62,20 @@ def parse_axis(text: str) -> Axis:
         if not (math.isfinite(low) and math.isfinite(high) and low < high) or (log and low <= 0.0):
             raise ValueError(f"--param {key}: a range needs finite LOW < HIGH (LOW > 0 for log), got {body!r}")
         return Axis(key, low=low, high=high, log=log)
-    values = []
-    for item in body.split(","):
-        try:
-            values.append(ast.literal_eval(item))
-        except (ValueError, SyntaxError):
-            values.append(item)
-    if len(set(map(repr, values))) < len(values):
+    try:  # Python literals, commas inside brackets included: k_d=[5,5],[10,10]
+        values = list(ast.literal_eval(f"[{body}]"))
+    except (ValueError, SyntaxError):  # else each item a literal or a string: human_script=a,b
+        values = [_literal_or_text(item) for item in body.split(",")]
+    if any(values[i] == values[j] for i in range(len(values)) for j in range(i)):
         raise ValueError(f"--param {key}: a value is given twice in {body!r}")
     return Axis(key, values=tuple(values))
+
+
+def _literal_or_text(text: str):
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
 
 
 def points(axes: Sequence[Axis], sample: int | None = None, seed: int = 0) -> list[dict[str, object]]:
@@ -101,35 +106,61 @@ def points(axes: Sequence[Axis], sample: int | None = None, seed: int = 0) -> li
     return drawn
 
 
-def route(env_id: str, spec, point: dict[str, object]) -> tuple[tuple, tuple]:
-    """(env kwargs, policy params) of ``point``, each sorted (key, value) pairs: a key the env
-    takes goes to it, any other to the policy. Builds the env and the policy once, so that an
-    unknown key or a bad value raises ValueError naming it here."""
+NOT_SWEPT = {
+    "render_mode": "the evaluation renders itself (dfgym eval --video)",
+    "control_dt": "the policy holds its command for the env's control period",
+    "control_mode": "the env's robot says how it is driven",
+    "action_scale": "give it to the env, whose action it scales (and the policy reads it there)",
+    "danger_field_params": "give eps to the env (the policy reads the env's danger field)",
+    "robot_model": "the env's robot",
+}
+"""Keys a sweep refuses, and why."""
+
+
+def env_keys(env_id: str, point: dict[str, object]) -> set[str]:
+    """The keys of ``point`` the env takes (the others go to the policy), found by making the
+    env with each; ValueError naming a key the env refuses for another reason than not taking
+    it, or a key of :data:`NOT_SWEPT`."""
+    import gymnasium as gym
+
+    taken = set()
+    for key, value in point.items():
+        if key in NOT_SWEPT:
+            raise ValueError(f"--param {key}: not a sweep parameter ({NOT_SWEPT[key]})")
+        try:
+            gym.make(env_id, **{key: value}).close()
+        except TypeError as error:
+            if "unknown env parameter" not in str(error) or repr(key) not in str(error):
+                raise ValueError(f"--param {key}={value!r} on {env_id}: {error}") from None
+        except ValueError as error:
+            raise ValueError(f"--param {key}={value!r} on {env_id}: {error}") from None
+        else:
+            taken.add(key)
+    return taken
+
+
+def route(env_id: str, spec, point: dict[str, object], env_side: set[str]) -> tuple[tuple, tuple]:
+    """(env kwargs, policy params) of ``point``, each sorted (key, value) pairs, the keys in
+    ``env_side`` (:func:`env_keys`) to the env. Builds the env and the policy once, so that a bad
+    value raises ValueError naming it here."""
     import gymnasium as gym
 
     from dfgym.policy_specs import RANDOM, make_agent
 
-    env_kwargs, policy_params = {}, {}
-    for key, value in point.items():
-        try:
-            gym.make(env_id, **env_kwargs, **{key: value}).close()
-        except TypeError as error:
-            if key not in str(error):
-                raise ValueError(f"--param {key}={value!r} on {env_id}: {error}") from None
-            policy_params[key] = value
-        except ValueError as error:
-            raise ValueError(f"--param {key}={value!r} on {env_id}: {error}") from None
-        else:
-            env_kwargs[key] = value
+    env_kwargs = {k: v for k, v in point.items() if k in env_side}
+    policy_params = {k: v for k, v in point.items() if k not in env_side}
     if policy_params and (spec.path is not None or spec.name == RANDOM):
         raise ValueError(f"--param {', '.join(policy_params)}: not a keyword of {env_id}, and {spec.name} takes no "
                          "parameters (only the built-in controllers do)")
-    env = gym.make(env_id, **env_kwargs)
+    described = ", ".join(f"{k}={v!r}" for k, v in point.items())
+    try:
+        env = gym.make(env_id, **env_kwargs)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"--param {described} on {env_id}: {error}") from None
     try:
         make_agent(replace(spec, params=tuple(sorted(policy_params.items()))), env, 0)
     except (TypeError, ValueError) as error:
-        keys = ", ".join(policy_params) or "(none)"
-        raise ValueError(f"--param {keys} for {spec.name} on {env_id}: {error}") from None
+        raise ValueError(f"--param {described} for {spec.name} on {env_id}: {error}") from None
     finally:
         env.close()
     return tuple(sorted(env_kwargs.items())), tuple(sorted(policy_params.items()))
@@ -142,15 +173,28 @@ def tasks(env_id: str, spec, routed: Sequence[tuple[tuple, tuple]], seeds: Seque
             for env_kwargs, params in routed for seed in seeds]
 
 
+SWEEP_TIME = "time_to_goal_or_end"
+"""The front's time: the time to goal, a seed that never reached it counted at its episode's
+end (the time limit or --max-steps), so that a point cannot win by failing its slow seeds."""
+
+
+def _time_or_end(result: EpisodeResult) -> float:
+    reached = result.metrics["time_to_goal"]
+    return reached if math.isfinite(reached) else float(result.series["time"][-1])
+
+
 def summarise(results: Sequence[EpisodeResult], n_points: int) -> list[dict[str, Interval]]:
-    """Per point (results in :func:`tasks` order), the mean and 95% interval of every metric."""
+    """Per point (results in :func:`tasks` order), the mean and 95% interval of every metric
+    and of :data:`SWEEP_TIME`."""
     per_point = len(results) // n_points
-    return [next(iter(aggregate(results[i * per_point:(i + 1) * per_point]).values())) for i in range(n_points)]
+    chunks = [results[i * per_point:(i + 1) * per_point] for i in range(n_points)]
+    return [{**next(iter(aggregate(chunk).values())), SWEEP_TIME: mean_interval([_time_or_end(r) for r in chunk])}
+            for chunk in chunks]
 
 
 def pareto_front(times: Sequence[float], safety: Sequence[float], higher_is_safer: bool) -> list[bool]:
-    """Whether each point is non-dominated in (time to goal, safety): no other point is as fast
-    and as safe and strictly better in one. Points without a finite time or safety are not on it."""
+    """Whether each point is non-dominated in (time, safety): no other point is as fast and as
+    safe and strictly better in one. Points without a finite time or safety are not on it."""
     sign = -1.0 if higher_is_safer else 1.0
     cost = [(t, sign * s) for t, s in zip(times, safety)]
     finite = [math.isfinite(t) and math.isfinite(s) for t, s in cost]
@@ -177,20 +221,25 @@ def write_sweep(out: Path, keys: Sequence[str], point_values: Sequence[dict[str,
     path = out / "sweep.csv"
     with path.open("w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
-        w.writerow(["point", *keys, *(f"{m}_{x}" for m in METRIC_NAMES for x in ("n", "mean", "ci95_half_width")),
-                    "pareto"])
-        front = pareto_front([s["time_to_goal"].mean for s in summary], [s[safety].mean for s in summary],
-                             safety in HIGHER_IS_SAFER)
+        columns = (*METRIC_NAMES, SWEEP_TIME)
+        w.writerow(["point", *keys, *(f"{m}_{x}" for m in columns for x in ("n", "mean", "ci95_half_width")), "pareto"])
+        front = front_of(summary, safety)
         for i, (values, s) in enumerate(zip(point_values, summary)):
             w.writerow([i, *(repr(values[k]) for k in keys),
-                        *(x for m in METRIC_NAMES for x in (s[m].n, repr(s[m].mean), repr(s[m].half_width))),
+                        *(x for m in columns for x in (s[m].n, repr(s[m].mean), repr(s[m].half_width))),
                         int(front[i])])
     return [episodes, path, plot_pareto(out / "pareto.png", keys, point_values, summary, safety, front)]
 
 
+def front_of(summary: Sequence[dict[str, Interval]], safety: str) -> list[bool]:
+    """:func:`pareto_front` of the points' mean :data:`SWEEP_TIME` and mean ``safety``."""
+    return pareto_front([s[SWEEP_TIME].mean for s in summary], [s[safety].mean for s in summary],
+                        safety in HIGHER_IS_SAFER)
+
+
 def plot_pareto(path: Path, keys, point_values, summary, safety: str, front: Sequence[bool]) -> Path:
-    """Time to goal (x) against ``safety`` (y), one marker per point labelled with its number,
-    intervals where a point has two or more values, the non-dominated points joined."""
+    """:data:`SWEEP_TIME` (x) against ``safety`` (y), one marker per point labelled with its
+    number, 95% intervals from :data:`MIN_INTERVAL_SEEDS` values, the non-dominated points joined."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -201,7 +250,7 @@ def plot_pareto(path: Path, keys, point_values, summary, safety: str, front: Seq
     fig, (ax, legend_ax) = plt.subplots(1, 2, figsize=(10, 5), width_ratios=(3, 1), layout="constrained")
     placed, missing = [], []
     for i, s in enumerate(summary):
-        t, y = s["time_to_goal"], s[safety]
+        t, y = s[SWEEP_TIME], s[safety]
         if not (math.isfinite(t.mean) and math.isfinite(y.mean)):
             missing.append(i)
             continue
@@ -214,7 +263,7 @@ def plot_pareto(path: Path, keys, point_values, summary, safety: str, front: Seq
     if on_front:
         ax.plot(*zip(*on_front), color="tab:red", lw=1, label="non-dominated")
         ax.legend(fontsize=8)
-    ax.set_xlabel("time to goal (s), over the successful seeds")
+    ax.set_xlabel("time to goal (s), a seed that failed counted at its episode's end")
     ax.set_ylabel(f"{COLUMNS[safety][0]} ({'higher' if safety in HIGHER_IS_SAFER else 'lower'} is safer)")
     n = min((s[safety].n for s in summary), default=0)
     ax.set_title(f"{n} seed(s) per point; 95% intervals where a point has {MIN_INTERVAL_SEEDS} or more values",
@@ -224,9 +273,10 @@ def plot_pareto(path: Path, keys, point_values, summary, safety: str, front: Seq
             low, high = min(values), max(values)
             margin = 0.15 * (high - low) or 0.15 * abs(high) or 1.0
             axis(low - margin, high + margin)
-    lines = [f"{i}: " + ", ".join(f"{k}={point_values[i][k]!r}" for k in keys) for i in range(len(summary))]
+    lines = [f"{i}: " + ", ".join(f"{k}={point_values[i][k]!r}" for k in keys) + f"  success {s['success'].mean:.2f}"
+             for i, s in enumerate(summary)]
     if missing:
-        lines.append("not placed (no success): " + ", ".join(map(str, missing)))
+        lines.append("not placed (no finite value): " + ", ".join(map(str, missing)))
     legend_ax.axis("off")
     legend_ax.text(0.0, 1.0, "\n".join(lines), fontsize=7, va="top", family="monospace")
     fig.savefig(path, dpi=90)

@@ -85,17 +85,57 @@ def test_pareto_front_against_a_skyline_scan(higher_is_safer):
         assert sweep.pareto_front(times, safety, higher_is_safer) == skyline(times, safety, higher_is_safer)
 
 
+def route(spec, point):
+    return sweep.route(ENV, spec, point, sweep.env_keys(ENV, point))
+
+
 def test_keys_go_to_the_env_or_the_policy_and_bad_ones_fail_before_running():
     spec = parse_policy("passivity")
-    assert sweep.route(ENV, spec, {"eps": 0.2, "alpha": 5.0}) == ((("eps", 0.2),), (("alpha", 5.0),))
+    assert sweep.env_keys(ENV, {"eps": 0.2, "alpha": 5.0}) == {"eps"}
+    assert route(spec, {"eps": 0.2, "alpha": 5.0}) == ((("eps", 0.2),), (("alpha", 5.0),))
     with pytest.raises(ValueError, match="bogus"):
-        sweep.route(ENV, spec, {"bogus": 1.0})
-    with pytest.raises(ValueError, match="eps=-1.0"):
-        sweep.route(ENV, spec, {"eps": -1.0})
-    with pytest.raises(ValueError, match="alpha"):
-        sweep.route(ENV, spec, {"alpha": -3.0})
+        route(spec, {"bogus": 1.0})
+    with pytest.raises(ValueError, match="eps=-1.0 on"):
+        route(spec, {"eps": -1.0})
+    with pytest.raises(ValueError, match="alpha=-3.0 for passivity"):
+        route(spec, {"alpha": -3.0})
     with pytest.raises(ValueError, match="takes no parameters"):
-        sweep.route(ENV, parse_policy("random"), {"alpha": 1.0})
+        route(parse_policy("random"), {"alpha": 1.0})
+    # an env keyword with a bad value is the env's error, not sent on to the policy
+    with pytest.raises(ValueError, match="max_episode_steps='x' on dfgym/PlanarReach-v1"):
+        sweep.env_keys(ENV, {"max_episode_steps": "x"})
+    for key in sweep.NOT_SWEPT:
+        with pytest.raises(ValueError, match=f"--param {key}: not a sweep parameter"):
+            sweep.env_keys(ENV, {key: 0.01})
+
+
+def test_values_are_literals_brackets_included_and_equal_values_are_refused():
+    assert sweep.parse_axis("k_d=[5,5],[10,10]").values == ([5, 5], [10, 10])
+    assert sweep.parse_axis("human_script=walk_in_and_leave,varied_walk_in").values == (
+        "walk_in_and_leave", "varied_walk_in")
+    with pytest.raises(ValueError, match="twice"):
+        sweep.parse_axis("alpha=1,1.0")
+
+
+def test_a_failed_seed_counts_at_its_episode_end():
+    """A point that reaches the goal fast on one seed of two and never on the other is not
+    faster than one that reaches it on both, a little slower."""
+    from dfgym.evaluation import EpisodeResult
+    from dfgym.metrics import METRIC_NAMES
+
+    def result(t_goal, end, min_distance):
+        metrics = dict.fromkeys(METRIC_NAMES, 0.0) | {"time_to_goal": t_goal, "min_distance": min_distance,
+                                                         "success": float(math.isfinite(t_goal))}
+        metrics |= {"compute_median": 0.0, "compute_worst": 0.0}
+        return EpisodeResult(ENV, "pd", 0, metrics, {"time": np.linspace(0.004, end, 10)}, None)
+
+    lucky = [result(2.0, 60.0, 0.1), result(math.nan, 60.0, 0.1)]
+    steady = [result(10.0, 10.0, 0.1), result(12.0, 12.0, 0.1)]
+    summary = sweep.summarise([*lucky, *steady], 2)
+    assert summary[0][sweep.SWEEP_TIME].mean == pytest.approx(31.0)
+    assert summary[0]["time_to_goal"].mean == 2.0  # over the successful seed only
+    assert summary[1][sweep.SWEEP_TIME].mean == pytest.approx(11.0)
+    assert sweep.front_of(summary, "min_distance") == [False, True]
 
 
 def read_rows(path):
