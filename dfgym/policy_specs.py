@@ -127,7 +127,7 @@ def saved_algo(path: str) -> str | None:
     try:
         with zipfile.ZipFile(path) as archive:
             keys = set(json.loads(archive.read("data")))
-    except (zipfile.BadZipFile, KeyError, ValueError, OSError):
+    except (zipfile.BadZipFile, KeyError, ValueError, TypeError, OSError):
         return None
     return next((algo for key, algo in _ALGO_MARKERS if key in keys), None)
 

@@ -10,6 +10,7 @@ the ratio of each to the baseline.
 from __future__ import annotations
 
 import argparse
+import itertools
 
 import numpy as np
 import pinocchio as pin
@@ -26,25 +27,29 @@ def main() -> None:
 
     robot = load_robot("irb140")
     rng = np.random.default_rng(0)
-    q = rng.uniform(robot.q_lower, robot.q_upper)
+    # two configurations in turn: the model keeps what it computed at the latest q, which a
+    # single q would time instead of the computation
+    configs = itertools.cycle(list(rng.uniform(robot.q_lower, robot.q_upper, (2, robot.nq))))
     qd = rng.normal(size=robot.nq)
     model = pin.buildModelFromUrdf(str(robot.urdf_path))
     data = model.createData()
 
     def baseline() -> None:
+        q = next(configs)
         pin.computeJointJacobians(model, data, q)
         pin.crba(model, data, q)
 
     def ours() -> None:
+        q = next(configs)
         robot.kinematics(q)
         robot.mass_matrix(q)
         robot.coriolis(q, qd)
 
     cases = {
         "baseline: pin.computeJointJacobians + pin.crba": baseline,
-        "RobotModel.kinematics": lambda: robot.kinematics(q),
-        "RobotModel.mass_matrix": lambda: robot.mass_matrix(q),
-        "RobotModel.coriolis": lambda: robot.coriolis(q, qd),
+        "RobotModel.kinematics": lambda: robot.kinematics(next(configs)),
+        "RobotModel.mass_matrix": lambda: robot.mass_matrix(next(configs)),
+        "RobotModel.coriolis": lambda: robot.coriolis(next(configs), qd),
         "kinematics + mass_matrix + coriolis": ours,
     }
     times = {name: 1e6 * median_seconds(f, args.number, args.repeat) for name, f in cases.items()}

@@ -164,7 +164,7 @@ def test_wrong_algorithm_model_file(tmp_path):
     path = tmp_path / "ppo.zip"
     PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu").save(path)
     env.close()
-    with pytest.raises(ValueError, match="not a valid Stable-Baselines3 SAC model"):
+    with pytest.raises(ValueError, match="the file holds a PPO model; use .*ppo.zip:ppo"):
         load_sb3(str(path), "sac")
 
 

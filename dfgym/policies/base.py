@@ -202,16 +202,7 @@ class Policy:
         return 0.0
 
     def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
-        """Eq 18-19 at ``kin``; the command and the storage function of one step share it."""
-        key = goal.tobytes()
-        memo = self._attractive_memo
-        if memo is not None and memo[0] is kin and memo[1] == key:
-            return memo[2]
-        term = attractive(kin, goal, self.k_p, self.k_o, self.zeta)
-        self._attractive_memo = (kin, key, term)
-        return term
-
-    _attractive_memo: tuple[KinematicsResult, bytes, AttractiveTerm] | None = None
+        return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
 
     def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray) -> np.ndarray:
         """-grad(potential) - K_D qd, compensated (:meth:`_compensated`)."""
