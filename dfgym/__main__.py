@@ -403,8 +403,7 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     keys = [a.key for a in axes]
     summary = sweep.summarise(results, len(values))
     front = sweep.front_of(summary, args.safety)
-    rows = {f"{i}{'*' if front[i] else ''} " + " ".join(f"{k}={v[k]!r}" for k in keys): s
-            for i, (v, s) in enumerate(zip(values, summary))}
+    rows = {f"{i}{'*' if front[i] else ''} {sweep.label(v)}": s for i, (v, s) in enumerate(zip(values, summary))}
     print(f"{env_id}, {spec.label}: {len(values)} points x seeds {_list(seeds)}; mean over seeds")
     print(f"* on the Pareto front of time to goal (failed seeds at their episode's end) against {args.safety}")
     print()

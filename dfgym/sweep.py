@@ -192,6 +192,12 @@ def summarise(results: Sequence[EpisodeResult], n_points: int) -> list[dict[str,
             for chunk in chunks]
 
 
+def label(point: dict[str, object]) -> str:
+    """``key=value ...`` of a point for tables and plots, floats to 4 significant digits
+    (``sweep.csv`` keeps them exactly)."""
+    return " ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v!r}" for k, v in point.items())
+
+
 def pareto_front(times: Sequence[float], safety: Sequence[float], higher_is_safer: bool) -> list[bool]:
     """Whether each point is non-dominated in (time, safety): no other point is as fast and as
     safe and strictly better in one. Points without a finite time or safety are not on it."""
@@ -228,7 +234,7 @@ def write_sweep(out: Path, keys: Sequence[str], point_values: Sequence[dict[str,
             w.writerow([i, *(repr(values[k]) for k in keys),
                         *(x for m in columns for x in (s[m].n, repr(s[m].mean), repr(s[m].half_width))),
                         int(front[i])])
-    return [episodes, path, plot_pareto(out / "pareto.png", keys, point_values, summary, safety, front)]
+    return [episodes, path, plot_pareto(out / "pareto.png", point_values, summary, safety, front)]
 
 
 def front_of(summary: Sequence[dict[str, Interval]], safety: str) -> list[bool]:
@@ -237,7 +243,7 @@ def front_of(summary: Sequence[dict[str, Interval]], safety: str) -> list[bool]:
                         safety in HIGHER_IS_SAFER)
 
 
-def plot_pareto(path: Path, keys, point_values, summary, safety: str, front: Sequence[bool]) -> Path:
+def plot_pareto(path: Path, point_values, summary, safety: str, front: Sequence[bool]) -> Path:
     """:data:`SWEEP_TIME` (x) against ``safety`` (y), one marker per point labelled with its
     number, 95% intervals from :data:`MIN_INTERVAL_SEEDS` values, the non-dominated points joined."""
     import matplotlib
@@ -273,8 +279,7 @@ def plot_pareto(path: Path, keys, point_values, summary, safety: str, front: Seq
             low, high = min(values), max(values)
             margin = 0.15 * (high - low) or 0.15 * abs(high) or 1.0
             axis(low - margin, high + margin)
-    lines = [f"{i}: " + ", ".join(f"{k}={point_values[i][k]!r}" for k in keys) + f"  success {s['success'].mean:.2f}"
-             for i, s in enumerate(summary)]
+    lines = [f"{i}: {label(point_values[i])}  success {s['success'].mean:.2f}" for i, s in enumerate(summary)]
     if missing:
         lines.append("not placed (no finite value): " + ", ".join(map(str, missing)))
     legend_ax.axis("off")
