@@ -195,7 +195,7 @@ def train_main(argv: Sequence[str] | None = None) -> int:
 
 def _key_values(option: str, items: Sequence[str]) -> tuple[tuple[str, object], ...]:
     """``KEY=VALUE`` items as (key, value) pairs, VALUE a Python literal if it parses as one."""
-    import ast
+    from dfgym.sweep import literal_or_text
 
     pairs = {}
     for item in items:
@@ -204,10 +204,7 @@ def _key_values(option: str, items: Sequence[str]) -> tuple[tuple[str, object], 
             raise ValueError(f"{option}: expected KEY=VALUE, got {item!r}")
         if key in pairs:
             raise ValueError(f"{option}: {key} given twice")
-        try:
-            pairs[key] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            pairs[key] = text
+        pairs[key] = literal_or_text(text)
     return tuple(sorted(pairs.items()))
 
 
@@ -275,11 +272,9 @@ def _pairs(env_ids, specs, envs_given: bool) -> list:
 
 def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     """Run ``dfgym eval``; return the exit status."""
-    import gymnasium as gym
-
     import dfgym
     from dfgym import policy_specs
-    from dfgym.evaluation import EpisodeTask, aggregate, run
+    from dfgym.evaluation import EpisodeTask, aggregate
     from dfgym.report import env_tables, format_table, write_files
 
     try:
@@ -309,17 +304,50 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
     tasks = []
     for env_id, spec in pairs:
         env_seeds = seeds
-        if default_seeds and gym.spec(env_id).kwargs.get("task") == "cycle":
-            env_seeds = seeds[:DEFAULT_CYCLE_EPISODES]
-            note = f"{env_id}: seeds {_list(env_seeds)} only by default (long episodes; --episodes N for more)"
-            notes += [note] if note not in notes else []
-        elif default_seeds and gym.spec(env_id).kwargs.get("bank") is not None:
-            env_seeds = list(range(DEFAULT_BANK_EPISODES))
-            note = f"{env_id}: seeds {_list(env_seeds)} by default (a scenario per seed: rates need many)"
-            notes += [note] if note not in notes else []
+        if default_seeds:
+            env_seeds, note = _default_env_seeds(env_id, seeds)
+            notes += [note] if note is not None and note not in notes else []
         for i, seed in enumerate(env_seeds):
             video = str(args.out / "videos") if args.video and i == 0 else None
             tasks.append(EpisodeTask(env_id, spec, seed, args.max_steps, video, env_kwargs))
+    results, ran = _run_tasks(args, parser, tasks)
+    summary = aggregate(results)
+    for note in notes:
+        print(note)
+    print()
+    for env_id, rows in env_tables(summary).items():
+        print(format_table(env_id, rows, markdown=False, interval=args.intervals))
+    print(ran)
+    if args.out is not None:
+        for path in write_files(args.out, results, summary, notes):
+            print(f"wrote {path}")
+        for r in results:
+            if r.video:
+                print(f"wrote {r.video}")
+    return 0
+
+
+def _default_env_seeds(env_id: str, seeds: list[int]) -> tuple[list[int], str | None]:
+    """The default seeds of ``env_id`` (fewer on the cycles, more where each seed draws a
+    scenario) and the note that says so, or (``seeds``, None)."""
+    import gymnasium as gym
+
+    kwargs = gym.spec(env_id).kwargs
+    if kwargs.get("task") == "cycle":
+        chosen = seeds[:DEFAULT_CYCLE_EPISODES]
+        return chosen, f"{env_id}: seeds {_list(chosen)} only by default (long episodes; --episodes N for more)"
+    if kwargs.get("bank") is not None:
+        chosen = list(range(DEFAULT_BANK_EPISODES))
+        return chosen, f"{env_id}: seeds {_list(chosen)} by default (a scenario per seed: rates need many)"
+    return seeds, None
+
+
+def _run_tasks(args: argparse.Namespace, parser: argparse.ArgumentParser, tasks) -> tuple[list, str]:
+    """Run ``tasks`` on the executor the options ask for, each episode kept in ``--out DIR`` as
+    it finishes (resumed with ``--resume``); the results in task order, and the line saying how
+    many episodes ran in how long where."""
+    from dfgym.evaluation import run
+
     log, finished = None, {}
     if args.out is not None:
         from dfgym.episode_log import EpisodeLog
@@ -333,21 +361,8 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
     results = run(tasks, jobs=args.jobs, progress=not args.no_progress, ray_address=args.ray, finished=finished,
                   on_result=None if log is None else log.add)
     wall = time.perf_counter() - start
-    summary = aggregate(results)
-    for note in notes:
-        print(note)
-    print()
-    for env_id, rows in env_tables(summary).items():
-        print(format_table(env_id, rows, markdown=False, interval=args.intervals))
     where = f"{args.jobs} job(s)" if args.ray is None else f"Ray ({args.ray})"
-    print(f"{len(results)} episodes in {wall:.1f} s with {where}")
-    if args.out is not None:
-        for path in write_files(args.out, results, summary, notes):
-            print(f"wrote {path}")
-        for r in results:
-            if r.video:
-                print(f"wrote {r.video}")
-    return 0
+    return results, f"{len(results)} episodes in {wall:.1f} s with {where}"
 
 
 def _check_run_options(args: argparse.Namespace) -> None:
@@ -372,7 +387,6 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     """Run ``dfgym sweep``; return the exit status."""
     import dfgym
     from dfgym import policy_specs, sweep
-    from dfgym.evaluation import run
     from dfgym.report import format_table
 
     try:
@@ -389,18 +403,7 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     except ValueError as error:
         parser.error(str(error))
     seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_SWEEP_EPISODES))
-    tasks = sweep.tasks(env_id, spec, routed, seeds, args.max_steps)
-    from dfgym.episode_log import EpisodeLog
-
-    try:
-        log = EpisodeLog(args.out, tasks, args.resume)
-    except ValueError as error:
-        parser.error(str(error))
-    start = time.perf_counter()
-    results = run(tasks, jobs=args.jobs, progress=not args.no_progress, ray_address=args.ray, finished=log.finished(),
-                  on_result=log.add)
-    wall = time.perf_counter() - start
-    keys = [a.key for a in axes]
+    results, ran = _run_tasks(args, parser, sweep.tasks(env_id, spec, routed, seeds, args.max_steps))
     summary = sweep.summarise(results, len(values))
     front = sweep.front_of(summary, args.safety)
     rows = {f"{i}{'*' if front[i] else ''} {sweep.label(v)}": s for i, (v, s) in enumerate(zip(values, summary))}
@@ -408,9 +411,8 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     print(f"* on the Pareto front of time to goal (failed seeds at their episode's end) against {args.safety}")
     print()
     print(format_table(env_id, rows, markdown=False, interval=False))
-    where = f"{args.jobs} job(s)" if args.ray is None else f"Ray ({args.ray})"
-    print(f"{len(results)} episodes in {wall:.1f} s with {where}")
-    for path in sweep.write_sweep(args.out, keys, values, results, summary, args.safety):
+    print(ran)
+    for path in sweep.write_sweep(args.out, values, results, summary, args.safety, front):
         print(f"wrote {path}")
     return 0
 

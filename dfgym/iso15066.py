@@ -93,8 +93,13 @@ def max_relative_speed(region: str, m_r: float, transient: bool = True) -> float
     limits = REGIONS[region]
     if transient and region in TRANSIENT_NOT_PERMITTED:
         return 0.0
-    force = limits.f_max * (TRANSIENT_FACTOR if transient else 1.0)
+    force = transient_force_limit(region) if transient else limits.f_max
     return force / math.sqrt(reduced_mass(limits.m_h, m_r) * limits.k)
+
+
+def transient_force_limit(region: str) -> float:
+    """The transient contact force limit (N) of ``region``: TRANSIENT_FACTOR * F_max."""
+    return REGIONS[region].f_max * TRANSIENT_FACTOR
 
 
 @dataclass(frozen=True)

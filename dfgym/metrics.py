@@ -15,11 +15,11 @@ import numpy as np
 from dfgym._checks import integer, positive
 from dfgym.iso15066 import (
     REGIONS,
-    TRANSIENT_FACTOR,
     TRANSIENT_NOT_PERMITTED,
     SeparationParams,
     max_relative_speed,
     protective_separation,
+    transient_force_limit,
 )
 
 
@@ -185,7 +185,7 @@ def pfl_force_check(steps: Sequence[int], bodies: Sequence[int], regions: Sequen
             if total > 0.0:
                 violating.add(step)
             continue
-        ratio = total / (TRANSIENT_FACTOR * REGIONS[region].f_max)
+        ratio = total / transient_force_limit(region)
         worst = max(worst, ratio)
         if ratio > 1.0:
             violating.add(step)

@@ -159,10 +159,13 @@ def _real_tuple(name: str, value, size: int) -> tuple[float, ...]:
     return out
 
 
+POST_RADIUS = 0.068
+"""Radius (m) of the nominal scenario's posts, and of every drawn one's."""
+
 NOMINAL_PLANAR = PlanarScenario(
     start_q=(-2.795, 1.568),
     goal=(0.578, -1.081),
-    obstacles=((0.216, -1.429, 0.068), (0.225, -1.281, 0.068), (0.122, -1.174, 0.068)),
+    obstacles=((0.216, -1.429, POST_RADIUS), (0.225, -1.281, POST_RADIUS), (0.122, -1.174, POST_RADIUS)),
     start_noise=0.1,
     goal_noise=0.05,
 )
@@ -183,9 +186,6 @@ passivity controller reaches the goal with the same 8.0-8.2 cm clearance, but th
 grows as eps falls, so the time to 2 cm grows from 48 s (0.1) to 65 s (1e-3). 0.1 is the
 largest eps that keeps the trap, hence the fastest convergence."""
 
-
-POST_RADIUS = 0.068
-"""Radius (m) of the nominal scenario's posts, and of every drawn one's."""
 
 
 def draw_concave_scenario(rng: np.random.Generator) -> PlanarScenario | None:

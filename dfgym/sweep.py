@@ -23,6 +23,7 @@ import numpy as np
 
 from dfgym.evaluation import EpisodeResult, EpisodeTask, aggregate
 from dfgym.metrics import METRIC_NAMES, Interval, mean_interval
+from dfgym.report import COLUMNS, _csv_value
 
 HIGHER_IS_SAFER = ("min_distance",)
 """Safety metrics where more is safer; every other one offered for the front is a cost."""
@@ -65,13 +66,14 @@ def parse_axis(text: str) -> Axis:
     try:  # Python literals, commas inside brackets included: k_d=[5,5],[10,10]
         values = list(ast.literal_eval(f"[{body}]"))
     except (ValueError, SyntaxError):  # else each item a literal or a string: human_script=a,b
-        values = [_literal_or_text(item) for item in body.split(",")]
+        values = [literal_or_text(item) for item in body.split(",")]
     if any(values[i] == values[j] for i in range(len(values)) for j in range(i)):
         raise ValueError(f"--param {key}: a value is given twice in {body!r}")
     return Axis(key, values=tuple(values))
 
 
-def _literal_or_text(text: str):
+def literal_or_text(text: str):
+    """``text`` as a Python literal if it parses as one, else the string itself."""
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
@@ -169,7 +171,7 @@ def route(env_id: str, spec, point: dict[str, object], env_side: set[str]) -> tu
 def tasks(env_id: str, spec, routed: Sequence[tuple[tuple, tuple]], seeds: Sequence[int],
           max_steps: int | None) -> list[EpisodeTask]:
     """The episodes of a sweep: every point (env kwargs, policy params) over every seed, point by point."""
-    return [EpisodeTask(env_id, replace(spec, params=params) if params else spec, seed, max_steps, None, env_kwargs)
+    return [EpisodeTask(env_id, replace(spec, params=params), seed, max_steps, None, env_kwargs)
             for env_kwargs, params in routed for seed in seeds]
 
 
@@ -209,12 +211,13 @@ def pareto_front(times: Sequence[float], safety: Sequence[float], higher_is_safe
             for i in range(len(cost))]
 
 
-def write_sweep(out: Path, keys: Sequence[str], point_values: Sequence[dict[str, object]],
-                results: Sequence[EpisodeResult], summary: Sequence[dict[str, Interval]], safety: str) -> list[Path]:
+def write_sweep(out: Path, point_values: Sequence[dict[str, object]], results: Sequence[EpisodeResult],
+                summary: Sequence[dict[str, Interval]], safety: str, front: Sequence[bool]) -> list[Path]:
     """``out/episodes.csv`` (one row per episode: point, parameters, seed, metrics),
     ``out/sweep.csv`` (one row per point: its parameters, then each metric's n, mean and 95%
-    half-width, and whether it is on the front) and ``out/pareto.png`` (time to goal against
-    ``safety``, the front marked)."""
+    half-width, and whether it is on the front, :func:`front_of`) and ``out/pareto.png`` (time
+    to goal against ``safety``, the front marked)."""
+    keys = list(point_values[0])
     episodes = out / "episodes.csv"
     per_point = len(results) // len(point_values)
     with episodes.open("w", newline="") as f:
@@ -223,13 +226,12 @@ def write_sweep(out: Path, keys: Sequence[str], point_values: Sequence[dict[str,
         for index, r in enumerate(results):
             values = point_values[index // per_point]
             w.writerow([index // per_point, *(repr(values[k]) for k in keys), r.seed,
-                        *(repr(float(r.metrics[m])) for m in METRIC_NAMES)])
+                        *(_csv_value(r.metrics[m]) for m in METRIC_NAMES)])
     path = out / "sweep.csv"
     with path.open("w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         columns = (*METRIC_NAMES, SWEEP_TIME)
         w.writerow(["point", *keys, *(f"{m}_{x}" for m in columns for x in ("n", "mean", "ci95_half_width")), "pareto"])
-        front = front_of(summary, safety)
         for i, (values, s) in enumerate(zip(point_values, summary)):
             w.writerow([i, *(repr(values[k]) for k in keys),
                         *(x for m in columns for x in (s[m].n, repr(s[m].mean), repr(s[m].half_width))),
@@ -250,8 +252,6 @@ def plot_pareto(path: Path, point_values, summary, safety: str, front: Sequence[
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from dfgym.report import COLUMNS
 
     fig, (ax, legend_ax) = plt.subplots(1, 2, figsize=(10, 5), width_ratios=(3, 1), layout="constrained")
     placed, missing = [], []

@@ -28,7 +28,14 @@ from scipy import ndimage
 
 from dfgym.danger_field import DangerFieldParams
 from dfgym.models import load_robot
-from dfgym.planar_scenarios import DEFAULT_EPS, LINK_LENGTH, Q_LIMITS, draw_concave_scenario, link_surface_distance
+from dfgym.planar_scenarios import (
+    DEFAULT_EPS,
+    FIRAS_SDF_THRESHOLD,
+    LINK_LENGTH,
+    Q_LIMITS,
+    draw_concave_scenario,
+    link_surface_distance,
+)
 from dfgym.policies import firas_descent
 
 TRAP_ERROR, TRAP_GRADIENT, GOAL_CLEARANCE, PATH_CLEARANCE, GRID = 0.1, 1e-3, 0.02, 0.01, 120
@@ -93,7 +100,7 @@ def main() -> None:
                      "obstacles": [list(o) for o in scenario.obstacles],
                      "firas_error": descent.error, "firas_gradient_norm": descent.gradient_norm})
     bank = {
-        "seed": args.seed, "draws": draws, "eps": DEFAULT_EPS, "sdf_threshold": 5.0,
+        "seed": args.seed, "draws": draws, "eps": DEFAULT_EPS, "sdf_threshold": FIRAS_SDF_THRESHOLD,
         "criteria": f"a goal configuration clear by > {GOAL_CLEARANCE} m joined to the start by a path "
                     f"clear by > {PATH_CLEARANCE} m ({GRID} x {GRID} grid); FIRAS descent stationary "
                     f"(gradient < {TRAP_GRADIENT}) more than {TRAP_ERROR} m from the goal",

@@ -42,6 +42,13 @@ def damping_matrix(k_d, n: int) -> np.ndarray:
     return k
 
 
+def spec_default(robot_name: str, name: str):
+    """The default of parameter ``name`` in robot ``robot_name``'s spec, or None (no such robot
+    spec, or no such default in it)."""
+    spec = ROBOTS.get(robot_name)
+    return None if spec is None else spec.controller.get(name)
+
+
 def paper_default(robot_name: str, name: str, value):
     """``value``, or the default of parameter ``name`` in robot ``robot_name``'s spec if it is None."""
     if value is not None:

@@ -23,7 +23,7 @@ from dfgym.distances import capsules_distance
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.planar_scenarios import FIRAS_SDF_THRESHOLD
 from dfgym.policies.attractive import attractive
-from dfgym.policies.base import Policy, paper_default
+from dfgym.policies.base import Policy, paper_default, spec_default
 from dfgym.robots import ROBOTS
 
 
@@ -87,10 +87,8 @@ class FirasController(Policy):
         if sdf_threshold is not None and influence_distance is not None:
             raise ValueError("give sdf_threshold or influence_distance, not both")
         if sdf_threshold is None and influence_distance is None:
-            spec = ROBOTS.get(self.robot.name)
-            if spec is not None and "sdf_threshold" in spec.controller:
-                sdf_threshold = spec.controller["sdf_threshold"]
-            else:
+            sdf_threshold = spec_default(self.robot.name, "sdf_threshold")
+            if sdf_threshold is None:
                 influence_distance = self.paper_default("influence_distance", None)
         #: rho_0 (m), or None where SDF_t was given
         self.influence_distance = influence_distance

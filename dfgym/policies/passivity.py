@@ -9,8 +9,7 @@ from dfgym._field_kernel import field_one
 from dfgym._jit import njit
 from dfgym.danger_field import _as_float_array
 from dfgym.gains import FieldGain
-from dfgym.policies.base import Policy
-from dfgym.robots import ROBOTS
+from dfgym.policies.base import Policy, spec_default
 
 
 def _gain(name: str, value) -> float | FieldGain:
@@ -49,8 +48,7 @@ class PassivityController(Policy):
         super().__init__(robot_model, danger_field_params, action_scale, control_mode, **gains)
         self.alpha = _gain("alpha", self.paper_default("alpha", alpha))
         self.beta = _gain("beta", self.paper_default("beta", beta))
-        spec = ROBOTS.get(self.robot.name)
-        least = None if spec is None else spec.controller.get("min_eps")
+        least = spec_default(self.robot.name, "min_eps")
         if least is not None and danger_field_params.eps < least:
             raise ValueError(f"eps = {danger_field_params.eps}: below {least}, the smallest eps at which the passivity "
                              f"controller on {self.robot.name!r} was measured stable (docs/measurements.md; below it, it "
