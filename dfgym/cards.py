@@ -99,6 +99,8 @@ def write_card(out: Path, name: str | None = None) -> Path:
         f"| algorithm | {run['algo']} (Stable-Baselines3 {run['versions']['stable_baselines3']}) |",
         f"| env | {run['env_id']}, agent acting every {run['decision_period']} control steps"
         f"{', observing the goal offset (goal_offset = true)' if run.get('goal_offset') else ''} |",
+        *([f"| training episodes | up to {run['train_episode_steps']:,} control steps (evaluation: the env's time limit) |"]
+          if run.get("train_episode_steps") else []),
         f"| seed | {run['seed']} |",
         f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",
         f"| wall time | {run['wall_time_s'] / 60:.1f} min (a 2-core CPU machine) |",

@@ -57,6 +57,9 @@ class Recipe:
     hyperparameters: dict = field(default_factory=dict)
     lagrangian: dict = field(default_factory=dict)
     goal_offset: bool = False
+    train_episode_steps: int | None = None
+    """Control steps per training episode (the env's time limit if None); evaluation always
+    runs the env's own time limit."""
 
 
 def config_path(env_id: str) -> Path:
@@ -72,7 +75,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     ``ppo-lag`` takes the ``[ppo]`` table, updated by its own ``[ppo-lag]`` table, whose keys
     ``cost_limit``, ``lambda_lr``, ``lambda_initial`` and ``lambda_max`` configure the multiplier.
     An algorithm table's ``goal_offset = true`` gives its agents the goal offset of
-    :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3.
+    :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3. A top-level
+    ``train_episode_steps`` shortens the training episodes (more goals per step of training).
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -94,10 +98,14 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     if algo == "ppo-lag" and "cost_limit" not in lagrangian:
         raise ValueError(f"config {path}: [ppo-lag] needs a cost_limit")
     try:
+        episode_steps = config.get("train_episode_steps")
+        if episode_steps is not None:
+            episode_steps = integer("train_episode_steps", episode_steps, 1)
         return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian,
-                      goal_offset)
+                      goal_offset, episode_steps)
     except (KeyError, TypeError, ValueError) as error:
-        raise ValueError(f"config {path}: needs integers decision_period and eval_episodes ({error})") from None
+        raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
+                         f"and train_episode_steps >= 1 if given ({error})") from None
 
 
 def _read_config(path: Path) -> dict:
@@ -181,8 +189,9 @@ def train(
     multiplier = DualAscent(**_multiplier_args(recipe.lagrangian)) if algo == "ppo-lag" else None
 
     torch.set_num_threads(1)  # small MLPs: threads only compete with the env processes
+    limit = {} if recipe.train_episode_steps is None else {"max_episode_steps": recipe.train_episode_steps}
     vec_env = make_vec_env(
-        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset),
+        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset, **limit),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -215,7 +224,8 @@ def train(
 
     run = {
         "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
-        "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset, "cost_coef": cost_coef,
+        "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset,
+        "train_episode_steps": recipe.train_episode_steps, "cost_coef": cost_coef,
         "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
         "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),
         "versions": {"dfgym": dfgym.__version__, "stable_baselines3": stable_baselines3.__version__,

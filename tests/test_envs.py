@@ -276,3 +276,39 @@ def test_cycle_succeeds_only_when_every_leg_reaches_its_goal():
                                              env_kwargs=section6)).metrics for name in ("pd", "passivity"))
     assert (pd["goals_reached"], pd["cycles"], pd["success"]) == (8, 4, 1.0)
     assert (passivity["goals_reached"], passivity["cycles"], passivity["success"]) == (6, 4, 0.0)
+
+
+@pytest.mark.parametrize("env_id", ["dfgym/IRB140Reach-v1", "dfgym/FrankaReach-v1"])
+def test_pose_reward_pays_position_and_orientation_progress(env_id):
+    """The dense reward is 10 x the decrease of |p - p_goal| + 0.2 m/rad x angle(R_goal R^T),
+    here from Pinocchio's forward kinematics and log3 (not the env's compiled pose error)."""
+    import pinocchio as pin
+
+    env = gym.make(env_id)
+    model = env.unwrapped.robot_model
+    frame = model.model.getFrameId(model.ee_frame)
+    data = model.model.createData()
+
+    def pose_error(obs) -> tuple[float, float]:
+        pin.framesForwardKinematics(model.model, data, obs["q"])
+        placement = data.oMf[frame]
+        goal = obs["goal"]
+        rotation_goal = pin.Quaternion(goal[3:]).toRotationMatrix()
+        angle = float(np.linalg.norm(pin.log3(rotation_goal @ placement.rotation.T)))
+        return float(np.linalg.norm(placement.translation - goal[:3])), angle
+
+    obs, _ = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    previous = pose_error(obs)
+    angle_paid = 0.0
+    for _ in range(40):
+        obs, reward, terminated, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        position, angle = pose_error(obs)
+        assert info["task_error"] == pytest.approx(position, abs=1e-9)
+        expected = 10.0 * ((previous[0] - position) + 0.2 * (previous[1] - angle))
+        assert reward == pytest.approx(expected, abs=1e-8)
+        angle_paid += abs(0.2 * (previous[1] - angle))
+        previous = position, angle
+        assert not terminated
+    assert angle_paid > 1e-3  # the orientation term was exercised
+    env.close()

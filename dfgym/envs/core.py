@@ -198,9 +198,9 @@ class DangerFieldEnv(gym.Env, EzPickle):
         self.arm.reset(q0, np.zeros_like(q0))
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
-        self._previous_error, reached = self.task.status(kin, qd)
+        error, self._previous_progress, reached = self.task.status(kin, qd)
         self._needs_reset = False
-        return self._observation(q, qd, kin, self._previous_error, reached, clipped=0)
+        return self._observation(q, qd, kin, error, reached, clipped=0)
 
     def step(self, action):
         self._check_open()
@@ -227,11 +227,11 @@ class DangerFieldEnv(gym.Env, EzPickle):
         q, qd = self.arm.state()
         kin = self.robot_model.kinematics(q)
         task = self.task
-        error, reached = task.status(kin, qd)
+        error, progress, reached = task.status(kin, qd)
         task.goal_changed = False
         terminated, success = task.transition(reached, self.time)  # may set a new goal
-        reward = self.progress_weight * (self._previous_error - error) + self.success_bonus * float(success)
-        self._previous_error = task.status(kin, qd)[0] if task.goal_changed else error
+        reward = self.progress_weight * (self._previous_progress - progress) + self.success_bonus * float(success)
+        self._previous_progress = task.status(kin, qd)[1] if task.goal_changed else progress
         self._needs_reset = terminated
         obs, info = self._observation(q, qd, kin, error, success, clipped)
         if self.render_mode == "human":
@@ -239,7 +239,8 @@ class DangerFieldEnv(gym.Env, EzPickle):
         return obs, reward, terminated, False, info
 
     progress_weight = 10.0
-    """Reward per metre of task-error decrease (the dense progress term)."""
+    """Reward per metre of progress-error decrease (the dense progress term; pose tasks count
+    ``dfgym.tasks.reach_pose.ORIENTATION_WEIGHT`` metres per radian of orientation error)."""
     success_bonus = 10.0
     """Reward of a step that ends in success."""
 

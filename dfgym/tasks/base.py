@@ -46,8 +46,11 @@ class Task:
     def goal_observation(self) -> np.ndarray:
         return self.goal.copy()
 
-    def status(self, kin, qd: np.ndarray) -> tuple[float, bool]:
-        """Task error (m) at kinematics ``kin`` and joint speeds ``qd``, and whether the goal is reached."""
+    def status(self, kin, qd: np.ndarray) -> tuple[float, float, bool]:
+        """At kinematics ``kin`` and joint speeds ``qd``: the task error (m, the info's
+        ``task_error``), the progress error (m, whose decrease the dense reward pays: the task
+        error, or for pose goals the task error plus a weighted orientation error) and whether
+        the goal is reached."""
         raise NotImplementedError
 
     def transition(self, reached: bool, time: float) -> tuple[bool, bool]:

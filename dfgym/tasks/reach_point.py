@@ -40,10 +40,10 @@ class ReachPoint(Task):
     def _marker_position(self, goal: np.ndarray):
         return (*goal, 0.0)
 
-    def status(self, kin, qd) -> tuple[float, bool]:
+    def status(self, kin, qd) -> tuple[float, float, bool]:
         offset = kin.ee_position[:2] - self.goal
         error = math.sqrt(offset @ offset)
         if error >= SUCCESS_TOLERANCE:
-            return error, False
+            return error, error, False
         velocity = kin.ee_jacobian[:2] @ qd
-        return error, math.sqrt(velocity @ velocity) < SUCCESS_SPEED
+        return error, error, math.sqrt(velocity @ velocity) < SUCCESS_SPEED

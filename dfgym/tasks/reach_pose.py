@@ -2,7 +2,8 @@
 
 The goal is the end-effector pose of a random configuration drawn in the robot's
 :class:`dfgym.cells.human.ReachRegion`. Success: position error below
-``POSITION_TOLERANCE`` and orientation error below ``ORIENTATION_TOLERANCE``.
+``POSITION_TOLERANCE`` and orientation error below ``ORIENTATION_TOLERANCE``. The dense
+reward pays the decrease of the pose error, position error + ``ORIENTATION_WEIGHT`` x angle.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from dfgym.tasks.base import Task
 
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.05
+ORIENTATION_WEIGHT = POSITION_TOLERANCE / ORIENTATION_TOLERANCE
+"""Metres of pose error per radian of orientation error (0.2 m/rad): an orientation error at its
+tolerance weighs as much as a position error at its own."""
 MAX_DRAWS = 100_000
 """Configurations drawn for one reach goal before the region is declared infeasible."""
 
@@ -37,9 +41,10 @@ class PoseTask(Task):
     def _marker_position(self, goal: np.ndarray):
         return goal[:3]
 
-    def status(self, kin, qd) -> tuple[float, bool]:
+    def status(self, kin, qd) -> tuple[float, float, bool]:
         position_error, angle = _pose_error(kin.ee_position, kin.ee_rotation, self.goal)
-        return position_error, position_error < POSITION_TOLERANCE and angle < ORIENTATION_TOLERANCE
+        return (position_error, position_error + ORIENTATION_WEIGHT * angle,
+                position_error < POSITION_TOLERANCE and angle < ORIENTATION_TOLERANCE)
 
 
 class ReachPose(PoseTask):
