@@ -27,9 +27,7 @@ from dfgym._checks import integer
 from dfgym.metrics import METRIC_NAMES, TIMING_NAMES, Interval, episode_metrics, mean_interval
 from dfgym.policy_specs import PolicySpec, make_agent
 from dfgym.recorder import EpisodeRecorder
-
-VIDEO_FPS = 25
-"""Frames per second of simulated time in videos."""
+from dfgym.video import EpisodeVideo
 
 
 @dataclass(frozen=True)
@@ -62,7 +60,7 @@ STORAGE_GAINS = ("gamma", "k_d", "k_p", "k_o", "zeta")
 controller is built with)."""
 
 
-def _storage_function(env):
+def storage_function(env):
     """V of eq 10 with the robot spec's controller defaults, the same for every policy; None
     (V not recorded) for a robot whose spec gives none of them."""
     from dfgym.policies import Policy
@@ -70,14 +68,6 @@ def _storage_function(env):
     if not set(STORAGE_GAINS) <= set(env.unwrapped.contract.robot.controller):
         return None
     return functools.partial(Policy.from_env(env).storage, check=False)  # the env's own observations
-
-
-def _caption(time: float, info: dict) -> str:
-    """A video frame's overlay: simulated time, the total danger field and any contact force."""
-    text = f"t = {time:6.2f} s   DF = {info['danger_field']:8.3g}"
-    forces = [f"{key.removeprefix('contact_force_')} {info[key]:.0f} N" for key in sorted(info)
-              if key.startswith("contact_force_") and info[key] > 0.0]
-    return text + ("\ncontact: " + ", ".join(forces) if forces else "")
 
 
 def run_episode(task: EpisodeTask) -> EpisodeResult:
@@ -89,14 +79,10 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
     env = gym.make(task.env_id, render_mode="rgb_array" if task.video_dir else None, **dict(task.env_kwargs))
     try:
         agent = make_agent(task.policy, env, task.seed)
-        recorder = EpisodeRecorder(env, _storage_function(env))
+        recorder = EpisodeRecorder(env, storage_function(env))
         obs, info = env.reset(seed=task.seed)
         recorder.reset(obs, info)
-        dt = env.unwrapped.contract.control_dt
-        frames, captions, every = [], [], max(1, round(1.0 / (VIDEO_FPS * dt)))
-        if task.video_dir:
-            frames.append(env.render())
-            captions.append(_caption(0.0, info))
+        video = EpisodeVideo(env, info) if task.video_dir else None
         steps, done = 0, False
         while not done and (task.max_steps is None or steps < task.max_steps):
             start = time.perf_counter()
@@ -106,16 +92,10 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
             steps += 1
             done = terminated or truncated
             recorder.step(obs, info, elapsed)
-            if task.video_dir and steps % every == 0:
-                frames.append(env.render())
-                captions.append(_caption(steps * dt, info))
+            if video is not None:
+                video.step(steps, info)
         record = recorder.record()
-        video = None
-        if task.video_dir:
-            from dfgym.video import write_video
-
-            name = f"{task.env_id.split('/')[-1]}_{task.policy.label.replace(':', '_')}_seed{task.seed}"
-            video = str(write_video(frames, Path(task.video_dir) / name, fps=VIDEO_FPS, captions=captions))
+        video_path = None if video is None else str(video.write(Path(task.video_dir) / video_name(task)))
     finally:
         env.close()
     series = {
@@ -123,14 +103,21 @@ def run_episode(task: EpisodeTask) -> EpisodeResult:
         "danger_field": record.danger_field,
         "min_distance": record.min_distance[1:],
     }
-    return EpisodeResult(task.env_id, task.policy.label, task.seed, episode_metrics(record), series, video)
+    return EpisodeResult(task.env_id, task.policy.label, task.seed, episode_metrics(record), series, video_path)
+
+
+def video_name(task: EpisodeTask) -> str:
+    """The file name (without suffix) of ``task``'s video."""
+    return f"{task.env_id.split('/')[-1]}_{task.policy.label.replace(':', '_')}_seed{task.seed}"
 
 
 def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True, ray_address: str | None = None,
         finished: dict[int, EpisodeResult] | None = None,
-        on_result: Callable[[int, EpisodeResult], None] | None = None) -> list[EpisodeResult]:
+        on_result: Callable[[int, EpisodeResult], None] | None = None,
+        episode: Callable[[EpisodeTask], object] = run_episode) -> list:
     """Run ``tasks`` (in ``jobs`` processes if > 1, or as Ray tasks with ``ray_address``: see
     :func:`ray_session`); results in task order, the same whichever way they ran.
+    ``episode``: what runs one task (default :func:`run_episode`; a module-level function).
 
     ``finished``: results of some tasks (by index), not run again (a resumed run);
     ``on_result(index, result)`` is called in this process as each episode finishes.
@@ -151,7 +138,7 @@ def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True, ray_
     try:
         if todo and ray_address is not None:
             with ray_session(ray_address, jobs) as ray:
-                remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(run_episode)
+                remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(episode)
                 refs = {remote.remote(tasks[i]): i for i in _longest_first(tasks, todo)}
                 pending = list(refs)
                 while pending:
@@ -159,11 +146,11 @@ def run(tasks: Sequence[EpisodeTask], jobs: int = 1, progress: bool = True, ray_
                     finish(refs[done[0]], ray.get(done[0]))
         elif jobs == 1 or not todo:
             for i in todo:
-                finish(i, run_episode(tasks[i]))
+                finish(i, episode(tasks[i]))
         else:
             context = multiprocessing.get_context("spawn")  # no fork after PyBullet or torch
             with ProcessPoolExecutor(max_workers=int(jobs), mp_context=context) as pool:
-                futures = {pool.submit(run_episode, tasks[i]): i for i in _longest_first(tasks, todo)}
+                futures = {pool.submit(episode, tasks[i]): i for i in _longest_first(tasks, todo)}
                 for future in as_completed(futures):
                     finish(futures[future], future.result())
     finally:

@@ -174,15 +174,14 @@ def test_video_overlay_shows_time_and_danger_field(tmp_path):
     and names the time and the danger field; a caption per frame is required."""
     from PIL import Image
 
-    from dfgym.evaluation import _caption
-    from dfgym.video import write_video
+    from dfgym.video import caption, write_video
 
     frames = [np.full((120, 160, 3), 40 * i, dtype=np.uint8) for i in range(3)]
-    captions = [_caption(0.004 * i, {"danger_field": 12.5 + i, "contact_force_human": 3.0 * i}) for i in range(3)]
+    captions = [caption(0.004 * i, {"danger_field": 12.5 + i, "contact_force_human": 3.0 * i}) for i in range(3)]
     assert captions[0] == "t =   0.00 s   DF =     12.5"
     assert captions[2].endswith("contact: human 6 N")
-    bare, captioned = write_video(frames, tmp_path / "bare", fps=10), write_video(frames, tmp_path / "on", fps=10,
-                                                                                  captions=captions)
+    bare = write_video(frames, tmp_path / "bare", fps=10, fmt="gif")
+    captioned = write_video(frames, tmp_path / "on", fps=10, captions=captions, fmt="gif")
     with Image.open(bare) as a, Image.open(captioned) as b:
         assert a.n_frames == b.n_frames == 3
         a.seek(1)
@@ -235,3 +234,24 @@ def test_dict_observation_agent_with_the_wrong_algo_exits_2(tmp_path, capsys):
         assert err.strip().splitlines()[-1].endswith(f"the file holds a PPO model; use {tmp_path / 'dict.zip'}:ppo")
         assert "Traceback" not in err
     assert run_cli("--env", ENV, "--policy", f"{tmp_path / 'dict.zip'}:ppo", "--seeds", "0", "--max-steps", "5") == 0
+
+
+def test_video_is_mp4_with_ffmpeg_and_gif_without(tmp_path, monkeypatch):
+    """MP4 (H.264, even frame size for yuv420p) through imageio-ffmpeg, its captioned frames
+    decoded again; without an ffmpeg a GIF, and asking for MP4 then names the extra."""
+    pytest.importorskip("imageio_ffmpeg")
+    from dfgym import video
+
+    frames = [np.full((121, 161, 3), 60 * i, dtype=np.uint8) for i in range(4)]
+    path = video.write_video(frames, tmp_path / "v", fps=25, captions=["t = 1"] * 4)
+    assert path.suffix == ".mp4"
+    decode = subprocess.run([video.ffmpeg_binary(), "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+                            capture_output=True, check=True)
+    assert "Video: h264" in decode.stderr.decode() and "162x122" in decode.stderr.decode()  # rounded up to even
+    decoded = np.frombuffer(decode.stdout, np.uint8).reshape(-1, 122, 162, 3)
+    assert len(decoded) == 4
+    assert abs(float(decoded[3][60:].mean()) - 180.0) < 8.0  # the frame's grey level, below the caption
+    monkeypatch.setattr(video, "ffmpeg_binary", lambda: None)
+    assert video.write_video(frames, tmp_path / "g", fps=25).suffix == ".gif"
+    with pytest.raises(ValueError, match="dfgym\\[video\\]"):
+        video.write_video(frames, tmp_path / "m", fps=25, fmt="mp4")

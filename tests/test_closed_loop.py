@@ -435,12 +435,12 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     eq 10 rising only where the contact does work, inequality (13) nearly holding. Applied as one
     explicit step (the continuous-time law), eps 0.3 hits the table at 12.5 kN, V rising by 67 J
     in a step; eps 0.1 at 5.1 kN."""
-    from dfgym.evaluation import _storage_function
+    from dfgym.evaluation import storage_function
     from dfgym.recorder import EpisodeRecorder
 
     env = gym.make("dfgym/IRB140Cycle-v1", eps=eps, human_script="walk_in_and_leave")
     policy = PassivityController.from_env(env)
-    recorder = EpisodeRecorder(env, _storage_function(env))
+    recorder = EpisodeRecorder(env, storage_function(env))
     obs, info = env.reset(seed=0)
     recorder.reset(obs, info)
     done = False
