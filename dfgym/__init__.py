@@ -6,4 +6,12 @@ __version__ = "0.1.0"
 
 register_envs()
 
-__all__ = ["ENV_IDS", "__version__"]
+
+def rollout(*args, **kwargs):
+    """Roll out a policy into a Minari dataset: :func:`dfgym.datasets.rollout` (``dfgym[data]``)."""
+    from dfgym.datasets import rollout
+
+    return rollout(*args, **kwargs)
+
+
+__all__ = ["ENV_IDS", "__version__", "rollout"]

@@ -1,5 +1,6 @@
-"""The ``dfgym`` command (also ``python -m dfgym``): ``dfgym eval`` runs the benchmark,
-``dfgym train`` trains an RL agent (:mod:`dfgym.training`)."""
+"""The ``dfgym`` command (also ``python -m dfgym``): ``dfgym eval`` runs the benchmark, ``dfgym sweep``
+a parameter sweep, ``dfgym rollout`` a Minari dataset (:mod:`dfgym.datasets`) and ``dfgym train``
+trains an RL agent (:mod:`dfgym.training`)."""
 
 from __future__ import annotations
 
@@ -41,6 +42,17 @@ Reproducible: episodes.csv, aggregate.csv and results.json are bit-identical for
 seeds and options, whatever --jobs; timing.csv (controller compute time) is not.
 """
 
+
+ROLLOUT_HELP = """\
+Roll out one policy on one env over seeds and save the episodes as a Minari dataset
+(pip install 'dfgym[data]'): observations, actions, rewards, terminations, truncations and
+per-step infos (cost, cost_collision, danger_field, min_distance, storage V of eq 10, ...),
+with the env's spec, so that minari.load_dataset(ID).recover_environment() makes the same env.
+The same seeds give the same dataset, file for file, whatever --jobs. Example:
+
+  dfgym rollout --env PlanarReach-v1 --policy passivity --episodes 10 --out datasets
+  MINARI_DATASETS_PATH=datasets python -c "import minari; print(minari.load_dataset('dfgym/PlanarReach-v1/passivity-v0'))"
+"""
 
 DEFAULT_SWEEP_EPISODES = 5
 """Seeds 0..4 per point when neither --episodes nor --seeds is given."""
@@ -116,6 +128,22 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out DIR")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(handler=sweep_command, subparser=sw)
+    ro = commands.add_parser("rollout", help="roll out a policy into a Minari dataset (offline RL)",
+                             description=ROLLOUT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ro.add_argument("--env", required=True, metavar="ID", help="env id, e.g. PlanarReach-v1")
+    ro.add_argument("--policy", default="passivity", metavar="P", help="as for dfgym eval (default passivity)")
+    rollout_seeds = ro.add_mutually_exclusive_group()
+    rollout_seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
+    rollout_seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
+    ro.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE", help="keyword arguments of the env")
+    ro.add_argument("--policy-params", nargs="+", default=[], metavar="KEY=VALUE", help="parameters of a built-in controller")
+    _executor_arguments(ro)
+    ro.add_argument("--out", type=Path, metavar="DIR", help="Minari datasets root to write into (default: Minari's, "
+                    "MINARI_DATASETS_PATH or ~/.minari/datasets)")
+    ro.add_argument("--dataset-id", metavar="ID", help="Minari dataset id (default dfgym/<env>/<policy>-v0)")
+    ro.add_argument("--video", action="store_true", help="also a video of every episode, in the dataset's videos folder")
+    ro.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ro.set_defaults(handler=rollout_command, subparser=ro, resume=False)
     tr = commands.add_parser("train", help="train an SB3 agent (PPO, SAC, PPO-Lagrangian) on a dfgym env",
                              description=_train_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     _train_arguments(tr)
@@ -319,7 +347,7 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
         print(format_table(env_id, rows, markdown=False, interval=args.intervals))
     print(ran)
     if args.out is not None:
-        for path in write_files(args.out, results, summary, notes):
+        for path in write_files(args.out, results, summary, notes, "dfgym " + shlex.join(args.argv)):
             print(f"wrote {path}")
         for r in results:
             if r.video:
@@ -412,8 +440,45 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     print()
     print(format_table(env_id, rows, markdown=False, interval=False))
     print(ran)
-    for path in sweep.write_sweep(args.out, values, results, summary, args.safety, front):
+    written = sweep.write_sweep(args.out, values, results, summary, args.safety, front)
+    written.append(sweep.write_html(args.out / "report.html", rows, args.safety, "dfgym " + shlex.join(args.argv),
+                                    written[-1], notes=[f"{env_id}, {spec.label}: {len(values)} points x seeds {_list(seeds)}"]))
+    for path in written:
         print(f"wrote {path}")
+    return 0
+
+
+def rollout_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """Run ``dfgym rollout``; return the exit status."""
+    import dfgym
+    from dfgym import datasets, policy_specs
+
+    try:
+        env_id = _env_id(args.env, dfgym.ENV_IDS)
+        spec = policy_specs.parse_policy(args.policy)
+        _check_run_options(args)
+        env_kwargs = _key_values("--env-kwargs", args.env_kwargs)
+        policy_params = _key_values("--policy-params", args.policy_params)
+        if policy_params:
+            if spec.path is not None or spec.name == policy_specs.RANDOM:
+                raise ValueError(f"--policy-params: {spec.name} is not a built-in controller")
+            spec = replace(spec, params=policy_params)
+        _check_make([(env_id, spec)], env_kwargs)
+        _check_sb3([(env_id, spec)])
+        dataset_id = args.dataset_id or datasets.default_dataset_id(env_id, spec)
+        datasets.check_new_dataset(dataset_id, args.out)
+    except ValueError as error:
+        parser.error(str(error))
+    seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_EPISODES))
+    start = time.perf_counter()
+    dataset = datasets.rollout(env_id, spec, seeds, args.max_steps, args.out, dataset_id, dict(env_kwargs), args.jobs,
+                               args.video, not args.no_progress, args.ray)
+    path = datasets.dataset_path(dataset_id, args.out)
+    print(f"{dataset.total_episodes} episodes, {dataset.total_steps} steps in {time.perf_counter() - start:.1f} s; "
+          f"wrote Minari dataset {dataset_id!r} to {path}")
+    if args.video:
+        for video in sorted((path / "videos").iterdir()):
+            print(f"wrote {video}")
     return 0
 
 

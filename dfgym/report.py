@@ -77,12 +77,18 @@ def env_tables(summary: dict[tuple[str, str], dict[str, Interval]]) -> dict[str,
     return tables
 
 
-def format_table(env_id: str, rows: dict[str, dict[str, Interval]], markdown: bool, interval: bool) -> str:
-    """One env's table, policies as rows: aligned text, or Markdown."""
+def table_cells(rows: dict[str, dict[str, Interval]], interval: bool) -> tuple[list[str], list[list[str]], list[str]]:
+    """One env's table as (header, a row of cells per policy, the metrics shown)."""
     columns = _columns_for(rows)
     header = ["policy", "n", *(COLUMNS[m][0] for m in columns)]
     body = [[policy, str(r["success"].n), *(_cell(r[m], COLUMNS[m][1], interval) for m in columns)]
             for policy, r in rows.items()]
+    return header, body, columns
+
+
+def format_table(env_id: str, rows: dict[str, dict[str, Interval]], markdown: bool, interval: bool) -> str:
+    """One env's table, policies as rows: aligned text, or Markdown."""
+    header, body, _ = table_cells(rows, interval)
     if markdown:
         lines = [f"### {env_id}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         lines += ["| " + " | ".join(row) + " |" for row in body]
@@ -110,8 +116,10 @@ def _csv_value(x) -> str:
     return repr(float(x)) if isinstance(x, float) else str(x)
 
 
-def write_files(out: Path, results: Sequence[EpisodeResult], summary, notes: Sequence[str]) -> list[Path]:
-    """episodes.csv, aggregate.csv, results.json (reproducible), timing.csv, table.md, plots."""
+def write_files(out: Path, results: Sequence[EpisodeResult], summary, notes: Sequence[str],
+                command: str = "dfgym eval") -> list[Path]:
+    """episodes.csv, aggregate.csv, results.json (reproducible), timing.csv, table.md, plots, and
+    report.html (everything on one page; ``command``: the command line it shows)."""
     out.mkdir(parents=True, exist_ok=True)
     written = []
     path = out / "episodes.csv"
@@ -153,8 +161,24 @@ def write_files(out: Path, results: Sequence[EpisodeResult], summary, notes: Seq
     text = "".join(format_table(e, rows, markdown=True, interval=True) + "\n" for e, rows in tables.items())
     path.write_text("\n".join(f"> {n}" for n in notes) + ("\n\n" if notes else "") + text + legend())
     written.append(path)
-    written += plot(out, results, summary)
+    plots = plot(out, results, summary)
+    written += plots
+    written.append(write_html(out / "report.html", results, summary, notes, command, plots))
     return written
+
+
+def write_html(path: Path, results: Sequence[EpisodeResult], summary, notes: Sequence[str], command: str,
+               plots: Sequence[Path]) -> Path:
+    """report.html: per env its table (95% intervals), the column legend, its plot and videos."""
+    from dfgym.html_report import Section, write_report
+
+    sections = []
+    for env_id, rows in env_tables(summary).items():
+        header, body, columns = table_cells(rows, interval=True)
+        name = env_id.split("/")[-1]
+        media = [p for p in plots if p.stem == name] + [Path(r.video) for r in results if r.env_id == env_id and r.video]
+        sections.append(Section(env_id, header, body, [(COLUMNS[m][0], COLUMNS[m][2]) for m in columns], media))
+    return write_report(path, "dfgym eval", command, sections, notes)
 
 
 _PLOTTED = ("success", "min_distance", "collision_steps", "danger_field_integral", "final_error", "passivity_slack")

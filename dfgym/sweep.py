@@ -23,7 +23,7 @@ import numpy as np
 
 from dfgym.evaluation import EpisodeResult, EpisodeTask, aggregate
 from dfgym.metrics import METRIC_NAMES, Interval, mean_interval
-from dfgym.report import COLUMNS, _csv_value
+from dfgym.report import COLUMNS, _csv_value, table_cells
 
 HIGHER_IS_SAFER = ("min_distance",)
 """Safety metrics where more is safer; every other one offered for the front is a cost."""
@@ -237,6 +237,16 @@ def write_sweep(out: Path, point_values: Sequence[dict[str, object]], results: S
                         *(x for m in columns for x in (s[m].n, repr(s[m].mean), repr(s[m].half_width))),
                         int(front[i])])
     return [episodes, path, plot_pareto(out / "pareto.png", point_values, summary, safety, front)]
+
+
+def write_html(path: Path, rows: dict[str, dict[str, Interval]], safety: str, command: str, pareto: Path,
+               notes: Sequence[str] = ()) -> Path:
+    """report.html: the points' table (row labels as the terminal's, 95% intervals), the legend and pareto.png."""
+    from dfgym.html_report import Section, write_report
+
+    header, body, columns = table_cells(rows, interval=True)
+    legend = [("*", f"on the Pareto front of time to goal against {safety}"), *((COLUMNS[m][0], COLUMNS[m][2]) for m in columns)]
+    return write_report(path, "dfgym sweep", command, [Section("points", header, body, legend, [pareto])], notes)
 
 
 def front_of(summary: Sequence[dict[str, Interval]], safety: str) -> list[bool]:
