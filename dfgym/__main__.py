@@ -54,6 +54,14 @@ The same seeds give the same dataset, file for file, whatever --jobs. Example:
   MINARI_DATASETS_PATH=datasets python -c "import minari; print(minari.load_dataset('dfgym/PlanarReach-v1/passivity-v0'))"
 """
 
+STATS_HELP = """\
+Aggregate dfgym train runs over their training seeds with rliable: per group (a recipe's runs)
+and metric, the mean, the interquartile mean (IQM) and its stratified-bootstrap 95% interval
+over the runs' held-out episodes (evaluation.json), and performance profiles. Example:
+
+  dfgym stats --group ppo=runs/ppo-s0,runs/ppo-s1,runs/ppo-s2 --group sac=runs/sac-s0,runs/sac-s1 --out stats
+"""
+
 DEFAULT_SWEEP_EPISODES = 5
 """Seeds 0..4 per point when neither --episodes nor --seeds is given."""
 
@@ -144,6 +152,16 @@ def _parser() -> argparse.ArgumentParser:
     ro.add_argument("--video", action="store_true", help="also a video of every episode, in the dataset's videos folder")
     ro.add_argument("--no-progress", action="store_true", help="no progress bar")
     ro.set_defaults(handler=rollout_command, subparser=ro, resume=False)
+    st = commands.add_parser("stats", help="IQM and bootstrap intervals over training seeds (rliable)",
+                             description=STATS_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    st.add_argument("--group", action="append", required=True, metavar="NAME=DIR[,DIR...]",
+                    help="a recipe's dfgym train runs (one per training seed); repeatable")
+    st.add_argument("--metric", action="append", metavar="METRIC",
+                    help="held-out metric (repeatable; default success and danger_field_integral)")
+    st.add_argument("--reps", type=int, default=5000, help="bootstrap resamples (default 5000)")
+    st.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    st.add_argument("--out", type=Path, metavar="DIR", help="write stats.csv, profiles.csv and profiles.png here")
+    st.set_defaults(handler=stats_command, subparser=st)
     tr = commands.add_parser("train", help="train an SB3 agent (PPO, SAC, PPO-Lagrangian) on a dfgym env",
                              description=_train_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     _train_arguments(tr)
@@ -181,6 +199,8 @@ def _train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, metavar="TOML", help="recipe file (default: the shipped config of the env)")
     parser.add_argument("--eval-episodes", type=int, metavar="N", help="held-out evaluation episodes (default: the config's; 0: none)")
     parser.add_argument("--eval-max-steps", type=int, metavar="N", help="cap evaluation episodes at N control steps")
+    parser.add_argument("--tensorboard", type=Path, metavar="DIR",
+                        help="also log to TensorBoard event files in DIR (pip install 'dfgym[tensorboard]')")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -201,7 +221,7 @@ def _train(args: argparse.Namespace, parser: argparse.ArgumentParser, command: s
         if args.eval_max_steps is not None and args.eval_max_steps < 1:
             raise ValueError(f"--eval-max-steps must be >= 1, got {args.eval_max_steps}")
         run = train(env_id, args.algo, args.steps, args.out, args.seed, args.n_envs, args.cost_coef, args.cost_limit,
-                    args.config, args.eval_episodes, args.eval_max_steps, not args.no_progress, command)
+                    args.config, args.eval_episodes, args.eval_max_steps, not args.no_progress, command, args.tensorboard)
     except ValueError as error:
         parser.error(str(error))
     print(f"trained {args.algo} on {env_id} for {args.steps} steps in {run['wall_time_s']} s; wrote {args.out}")
@@ -479,6 +499,33 @@ def rollout_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -
     if args.video:
         for video in sorted((path / "videos").iterdir()):
             print(f"wrote {video}")
+    return 0
+
+
+def stats_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """Run ``dfgym stats``; return the exit status."""
+    from dfgym import rl_stats
+
+    metrics = args.metric or ["success", "danger_field_integral"]
+    try:
+        groups = {}
+        for item in args.group:
+            name, sep, dirs = item.partition("=")
+            if not sep or not name or not dirs or name in groups:
+                raise ValueError(f"--group: expected a new NAME=DIR[,DIR...], got {item!r}")
+            groups[name] = [Path(d) for d in dirs.split(",")]
+        if args.out is not None:
+            _check_out(args.out)
+        rows = rl_stats.summarise(groups, metrics, args.reps, args.seed)
+    except ValueError as error:
+        parser.error(str(error))
+    print(f"IQM with stratified-bootstrap 95% interval ({args.reps} resamples) over the runs' held-out episodes")
+    for row in rows:
+        print(f"{row['group']:>16s}  {row['metric']:<24s} runs {row['runs']}  episodes {row['episodes']}  "
+              f"mean {row['mean']:.4g}  IQM {row['iqm']:.4g} [{row['iqm_ci_low']:.4g}, {row['iqm_ci_high']:.4g}]")
+    if args.out is not None:
+        for path in rl_stats.write_stats(args.out, groups, metrics, rows):
+            print(f"wrote {path}")
     return 0
 
 

@@ -12,12 +12,14 @@ seed, steps, wall time: everything the evaluation needs to load the agent, ``dfg
 --policy DIR``); ``progress.csv`` (SB3's logger), ``monitor.csv`` files (one row per training
 episode, with its cost and success); ``checkpoints/``; ``evaluation.json``, the agent on
 held-out seeds (``EVAL_SEED_BASE`` on) through :mod:`dfgym.evaluation`; and ``card.md`` with
-``learning_curve.png`` (:mod:`dfgym.cards`).
+``learning_curve.png`` (:mod:`dfgym.cards`). ``--tensorboard DIR`` also sends SB3's logger to
+TensorBoard event files in DIR (``pip install 'dfgym[tensorboard]'``; ``tensorboard --logdir DIR``).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
 import time
 import tomllib
@@ -30,7 +32,7 @@ import stable_baselines3
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.logger import configure
+from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
@@ -166,6 +168,7 @@ def train(
     eval_max_steps: int | None = None,
     progress: bool = True,
     command: str | None = None,
+    tensorboard: Path | None = None,
 ) -> dict:
     """Train ``algo`` on ``env_id`` for ``steps`` decisions, write ``out`` (module docstring).
 
@@ -182,6 +185,8 @@ def train(
             raise ValueError(f"--cost-limit applies to ppo-lag only, not {algo}")
         recipe = replace(recipe, lagrangian={**recipe.lagrangian, "cost_limit": float(cost_limit)})
     episodes = recipe.eval_episodes if eval_episodes is None else integer("eval_episodes", eval_episodes, 0)
+    if tensorboard is not None and importlib.util.find_spec("tensorboard") is None:
+        raise ValueError("--tensorboard needs TensorBoard: pip install 'dfgym[tensorboard]'")
     out = Path(out)
     if (out / "model.zip").exists():
         raise ValueError(f"--out {out} already holds a trained model; choose another directory")
@@ -203,7 +208,10 @@ def train(
             model = cls("MlpPolicy", vec_env, seed=seed, device="cpu", verbose=0, **recipe.hyperparameters)
         except TypeError as error:
             raise ValueError(f"config of {env_id} [{algo}]: {error}") from None
-        model.set_logger(configure(str(out), ["csv"]))
+        formats = [make_output_format("csv", str(out))]
+        if tensorboard is not None:
+            formats.append(make_output_format("tensorboard", str(tensorboard)))
+        model.set_logger(Logger(str(out), formats))
         callbacks = [
             ProgressBar(steps, enabled=progress),
             CheckpointCallback(max(1, steps // (CHECKPOINTS * n_envs)), str(out / "checkpoints"), name_prefix="model"),

@@ -237,6 +237,26 @@ def test_short_training_run_records_what_it_did(algo, tmp_path, capsys):
     assert sum(int(e["l"]) for e in episodes) <= 2000
 
 
+def test_tensorboard_logs_what_progress_csv_logs(tmp_path):
+    """--tensorboard: SB3's TensorBoard output format writes event files whose scalars are the
+    values of progress.csv (read back with TensorBoard's own reader)."""
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out, board = tmp_path / "run", tmp_path / "board"
+    assert train_cli("--algo", "ppo", "--env", "PlanarReach-v1", "--steps", "2048", "--out", str(out),
+                     "--eval-episodes", "0", "--tensorboard", str(board)) == 0
+    events = EventAccumulator(str(board))
+    events.Reload()
+    with (out / "progress.csv").open() as f:
+        progress = list(csv.DictReader(f))
+    logged = events.Scalars("time/fps")
+    assert [e.value for e in logged] == [float(r["time/fps"]) for r in progress]
+    assert [e.step for e in logged] == [int(float(r["time/total_timesteps"])) for r in progress] == [1024, 2048]
+    loss = [r["train/value_loss"] for r in progress if r["train/value_loss"]]
+    assert [e.value for e in events.Scalars("train/value_loss")] == pytest.approx([float(v) for v in loss], rel=1e-6)
+
+
 def test_train_cli_errors(capsys, tmp_path):
     def error(*args):
         with pytest.raises(SystemExit) as exit_info:

@@ -1,0 +1,137 @@
+"""Statistics over training seeds with rliable (``dfgym stats``; ``pip install 'dfgym[stats]'``):
+the interquartile mean (IQM) and its stratified-bootstrap 95% interval, and performance
+profiles, as Agarwal et al. (NeurIPS 2021) recommend for RL results over few runs.
+
+A group is the ``dfgym train`` runs of one recipe with different ``--seed``; each run's
+``evaluation.json`` (its held-out episodes, written by ``dfgym train``) gives one row of the
+group's score matrix (runs x held-out seeds, the same seeds in every run). The bootstrap
+resamples the runs independently for each held-out seed (rliable's stratified bootstrap).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from dfgym.metrics import METRIC_NAMES
+
+LOWER_IS_BETTER = ("danger_field_integral", "final_error", "time_to_goal", "collision_steps", "peak_danger_field",
+                   "peak_contact_force", "peak_ddf", "sdf_per_metre", "near_speed")
+"""Metrics whose performance profile counts the episodes at or below a threshold."""
+PROFILE_POINTS = 101
+
+
+def _rliable():
+    try:
+        from rliable import library, metrics
+    except ImportError:
+        raise ValueError("statistics need rliable: pip install 'dfgym[stats]'") from None
+    return library, metrics
+
+
+def score_matrix(runs: Sequence[Path], metric: str) -> tuple[np.ndarray, list[int]]:
+    """(runs x held-out seeds) of ``metric`` from each run's ``evaluation.json``, and the seeds;
+    ValueError naming the run that has none, other seeds, or a NaN (e.g. a time to goal never reached)."""
+    if metric not in METRIC_NAMES:
+        raise ValueError(f"metric {metric!r}: one of {', '.join(METRIC_NAMES)}")
+    rows, seeds = [], None
+    for run in runs:
+        path = Path(run) / "evaluation.json"
+        try:
+            episodes = json.loads(path.read_text())["episodes"]
+            run_seeds = [int(e["seed"]) for e in episodes]
+            values = [float("nan") if e[metric] is None else float(e[metric]) for e in episodes]
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise ValueError(f"run {run}: no readable held-out evaluation ({path}: {error})") from None
+        if seeds is None:
+            seeds = run_seeds
+        elif run_seeds != seeds:
+            raise ValueError(f"run {run}: evaluated on other seeds than {runs[0]}")
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"run {run}: {metric} is not defined on every episode (choose another metric)")
+        rows.append(values)
+    if not rows:
+        raise ValueError("a group needs at least one run")
+    return np.array(rows), seeds
+
+
+def interval_estimates(groups: dict[str, np.ndarray], reps: int = 5000, seed: int = 0) -> dict[str, tuple[float, float, float]]:
+    """Group -> (IQM, 95% interval low, high) by rliable's stratified bootstrap (``reps``
+    resamples, seeded)."""
+    library, metrics = _rliable()
+    if reps < 100:
+        raise ValueError(f"reps must be >= 100, got {reps}")
+    with warnings.catch_warnings():  # rliable hands arch a RandomState, which arch 7 deprecates
+        warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
+        estimates, intervals = library.get_interval_estimates(
+            groups, lambda scores: np.array([metrics.aggregate_iqm(scores)]), reps=reps,
+            random_state=np.random.RandomState(seed))
+    return {g: (float(estimates[g][0]), float(intervals[g][0, 0]), float(intervals[g][1, 0])) for g in groups}
+
+
+def profiles(groups: dict[str, np.ndarray], metric: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Thresholds tau over the scores' range and, per group, rliable's performance profile: the
+    fraction of its scores above tau (at or below tau for :data:`LOWER_IS_BETTER` metrics)."""
+    library, _ = _rliable()
+    values = np.concatenate([g.ravel() for g in groups.values()])
+    taus = np.linspace(values.min(), values.max(), PROFILE_POINTS)
+    above, _ = library.create_performance_profile(groups, taus)
+    lower = metric in LOWER_IS_BETTER
+    return taus, {g: 1.0 - np.asarray(f, dtype=np.float64) if lower else np.asarray(f, dtype=np.float64)
+                  for g, f in above.items()}
+
+
+def summarise(groups: dict[str, Sequence[Path]], metrics: Sequence[str], reps: int = 5000, seed: int = 0) -> list[dict]:
+    """A row per (group, metric): runs, held-out episodes per run, mean, IQM and its 95% interval."""
+    rows = []
+    for metric in metrics:
+        matrices = {}
+        for group, runs in groups.items():
+            matrices[group], seeds = score_matrix(runs, metric)
+        for group, (iqm, low, high) in interval_estimates(matrices, reps, seed).items():
+            scores = matrices[group]
+            rows.append({"group": group, "metric": metric, "runs": scores.shape[0], "episodes": scores.shape[1],
+                         "mean": float(scores.mean()), "iqm": iqm, "iqm_ci_low": low, "iqm_ci_high": high})
+    return rows
+
+
+def write_stats(out: Path, groups: dict[str, Sequence[Path]], metrics: Sequence[str], rows: Sequence[dict]) -> list[Path]:
+    """``out/stats.csv`` (the rows of :func:`summarise`), ``out/profiles.csv`` (metric, tau, one
+    column per group) and ``out/profiles.png`` (one panel per metric)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    stats = out / "stats.csv"
+    with stats.open("w", newline="") as f:
+        writer = csv.DictWriter(f, list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({k: repr(v) if isinstance(v, float) else v for k, v in row.items()} for row in rows)
+    table = out / "profiles.csv"
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4), layout="constrained", squeeze=False)
+    with table.open("w", newline="") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(["metric", "tau", *groups])
+        for ax, metric in zip(axes[0], metrics):
+            taus, fractions = profiles({g: score_matrix(r, metric)[0] for g, r in groups.items()}, metric)
+            for i, tau in enumerate(taus):
+                writer.writerow([metric, repr(float(tau)), *(repr(float(fractions[g][i])) for g in groups)])
+            for group in groups:
+                ax.plot(taus, fractions[group], label=group)
+            ax.set_xlabel(f"{metric} threshold tau")
+            ax.set_ylabel("fraction of episodes " + ("<= tau" if metric in LOWER_IS_BETTER else "> tau"))
+            ax.set_ylim(-0.02, 1.02)
+            ax.legend(fontsize=8)
+    fig.suptitle("performance profiles over all runs' held-out episodes (rliable)")
+    png = out / "profiles.png"
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+    return [stats, table, png]
