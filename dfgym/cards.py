@@ -101,6 +101,9 @@ def write_card(out: Path, name: str | None = None) -> Path:
         f"{', observing the goal offset (goal_offset = true)' if run.get('goal_offset') else ''} |",
         *([f"| training episodes | up to {run['train_episode_steps']:,} control steps (evaluation: the env's time limit) |"]
           if run.get("train_episode_steps") else []),
+        *([f"| action | joint-velocity targets, a unit action {run['velocity_target']:g} of the speed limits, reached by a "
+           "proportional loop in 40 ms (`dfgym.wrappers.VelocityTarget`, in training and evaluation) |"]
+          if run.get("velocity_target") else []),
         f"| seed | {run['seed']} |",
         f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",
         f"| wall time | {run['wall_time_s'] / 60:.1f} min (a 2-core CPU machine) |",

@@ -60,6 +60,9 @@ class PolicySpec:
     decision_period: int = 1
     agent_observation: bool = False
     goal_offset: bool = False
+    velocity_target: float | None = None
+    """The fraction of the speed limits a unit action asks for, for agents acting through
+    :class:`dfgym.wrappers.VelocityTarget` (None: the action is the env's)."""
     run_label: str | None = None
     params: tuple[tuple[str, object], ...] = ()
     """Keyword parameters of a built-in controller (``make_policy(name, env, **params)``)."""
@@ -84,6 +87,9 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
         run = json.loads((directory / "run.json").read_text())
         algo, env_id, period = run["algo"], run["env_id"], int(run["decision_period"])
         goal_offset = boolean("goal_offset", run.get("goal_offset", False))  # absent in older runs
+        velocity_target = run.get("velocity_target")
+        if velocity_target is not None and not (isinstance(velocity_target, (int, float)) and 0 < velocity_target <= 1):
+            raise ValueError(f"velocity_target must be in (0, 1], got {velocity_target!r}")
         sb3 = _SB3_CLASS[algo]
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise ValueError(f"--policy {spec!r}: {directory / 'run.json'} is not a valid dfgym train record ({type(error).__name__}: {error})") from None
@@ -91,7 +97,8 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
     if not model.is_file():
         raise ValueError(f"--policy {spec!r}: no model.zip in {directory}")
     return PolicySpec(name=spec, path=str(model), algo=sb3, env_id=env_id, decision_period=period,
-                      agent_observation=True, goal_offset=goal_offset, run_label=label or f"{algo}:{directory.resolve().name}")
+                      agent_observation=True, goal_offset=goal_offset, velocity_target=velocity_target,
+                      run_label=label or f"{algo}:{directory.resolve().name}")
 
 
 def parse_policy(spec: str) -> PolicySpec:
@@ -172,10 +179,12 @@ class SB3Policy:
     otherwise the Dict observation, flattened if the model was trained so. Between decisions
     the last action is held, as :class:`dfgym.wrappers.DecisionPeriod` holds it in training;
     the count restarts when ``episode_start`` is true (and on a new policy: one per episode).
+    With ``velocity_target``, the model's action is a joint-velocity target that every call turns
+    into the env's acceleration action, as :class:`dfgym.wrappers.VelocityTarget` does in training.
     """
 
     def __init__(self, model, env: gym.Env, decision_period: int = 1, agent_observation: bool = False,
-                 goal_offset: bool = False) -> None:
+                 goal_offset: bool = False, velocity_target: float | None = None) -> None:
         space = env.observation_space
         self._model = model
         self._transform = None
@@ -197,6 +206,11 @@ class SB3Policy:
             raise ValueError(f"the SB3 model's action shape {model.action_space.shape} differs from the env's {env.action_space.shape}")
         self._period, self._count = int(decision_period), 0
         self._held = (None, None)
+        self._velocity = None
+        if velocity_target is not None:
+            from dfgym.wrappers import VelocityTarget
+
+            self._velocity = VelocityTarget(env, velocity_target)  # checks the robot and the fraction
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         if episode_start is not None and np.any(episode_start):
@@ -205,14 +219,18 @@ class SB3Policy:
             model_obs = obs if self._transform is None else self._transform(obs)
             self._held = self._model.predict(model_obs, state=state, episode_start=episode_start, deterministic=deterministic)
         self._count += 1
-        return self._held
+        if self._velocity is None:
+            return self._held
+        from dfgym.wrappers import velocity_command
+
+        return velocity_command(self._held[0], obs["qd"], self._velocity.speed, self._velocity.scale), self._held[1]
 
 
 def make_agent(spec: PolicySpec, env: gym.Env, seed: int):
     """Build the policy ``spec`` for ``env`` (the random policy is seeded with ``seed``)."""
     if spec.path is not None:
         return SB3Policy(load_sb3(spec.path, spec.algo), env, spec.decision_period, spec.agent_observation,
-                         spec.goal_offset)
+                         spec.goal_offset, spec.velocity_target)
     if spec.name == RANDOM:
         return RandomPolicy(env.action_space, seed)
     from dfgym.policies import make_policy

@@ -4,7 +4,8 @@ Algorithms: ``ppo`` and ``sac`` (SB3's), and ``ppo-lag``, PPO on ``reward - lamb
 with lambda raised by dual ascent on the episode cost (:mod:`dfgym.lagrangian`). Every env is
 wrapped as :mod:`dfgym.wrappers` says: ``DecisionPeriod`` (the agent acts every
 ``decision_period`` control steps), ``CostPenalty`` (``--cost-coef``, or lambda), then
-``AgentObservation``, and SB3's ``Monitor``. ``--steps`` counts the agent's decisions.
+``AgentObservation``, and SB3's ``Monitor`` (a recipe's ``velocity_target``: ``VelocityTarget``
+inside them all). ``--steps`` counts the agent's decisions.
 
 Hyperparameters live in ``baselines/configs/<env name>.toml`` (installed with the package), one
 table per algorithm. A run writes to ``--out``: ``model.zip``; ``run.json`` (the command, recipe,
@@ -39,7 +40,7 @@ from tqdm import tqdm
 from dfgym._checks import boolean, integer, non_negative
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
-from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
+from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, VelocityTarget
 
 ALGOS = ("ppo", "sac", "ppo-lag")
 """Algorithms of ``dfgym train --algo``."""
@@ -62,6 +63,9 @@ class Recipe:
     train_episode_steps: int | None = None
     """Control steps per training episode (the env's time limit if None); evaluation always
     runs the env's own time limit."""
+    velocity_target: float | None = None
+    """Agents act through :class:`dfgym.wrappers.VelocityTarget` with this fraction of the speed
+    limits (None: on the env's action)."""
 
 
 def config_path(env_id: str) -> Path:
@@ -78,7 +82,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     ``cost_limit``, ``lambda_lr``, ``lambda_initial`` and ``lambda_max`` configure the multiplier.
     An algorithm table's ``goal_offset = true`` gives its agents the goal offset of
     :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3. A top-level
-    ``train_episode_steps`` shortens the training episodes (more goals per step of training).
+    ``train_episode_steps`` shortens the training episodes (more goals per step of training);
+    ``velocity_target = f`` makes the agents' actions joint-velocity targets (f of the limits).
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -103,11 +108,14 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         episode_steps = config.get("train_episode_steps")
         if episode_steps is not None:
             episode_steps = integer("train_episode_steps", episode_steps, 1)
+        velocity = config.get("velocity_target")
+        if velocity is not None and not (isinstance(velocity, (int, float)) and 0 < velocity <= 1):
+            raise ValueError(f"velocity_target must be in (0, 1], got {velocity!r}")
         return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian,
-                      goal_offset, episode_steps)
+                      goal_offset, episode_steps, velocity)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
-                         f"and train_episode_steps >= 1 if given ({error})") from None
+                         f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
 
 
 def _read_config(path: Path) -> dict:
@@ -126,9 +134,11 @@ def _read_config(path: Path) -> dict:
 
 
 def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, goal_offset: bool = False,
-                   **env_kwargs) -> gym.Env:
+                   velocity_target: float | None = None, **env_kwargs) -> gym.Env:
     """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor."""
     env = gym.make(env_id, **env_kwargs)
+    if velocity_target is not None:
+        env = VelocityTarget(env, velocity_target)
     return AgentObservation(CostPenalty(DecisionPeriod(env, decision_period), cost_coef), goal_offset)
 
 
@@ -196,7 +206,8 @@ def train(
     torch.set_num_threads(1)  # small MLPs: threads only compete with the env processes
     limit = {} if recipe.train_episode_steps is None else {"max_episode_steps": recipe.train_episode_steps}
     vec_env = make_vec_env(
-        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset, **limit),
+        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset,
+                          recipe.velocity_target, **limit),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -233,7 +244,8 @@ def train(
     run = {
         "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
         "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset,
-        "train_episode_steps": recipe.train_episode_steps, "cost_coef": cost_coef,
+        "train_episode_steps": recipe.train_episode_steps, "velocity_target": recipe.velocity_target,
+        "cost_coef": cost_coef,
         "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
         "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),
         "versions": {"dfgym": dfgym.__version__, "stable_baselines3": stable_baselines3.__version__,

@@ -6,6 +6,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 
 import dfgym  # noqa: F401  (registers the envs)
 from dfgym import policy_specs
@@ -299,24 +300,18 @@ def test_the_agents_the_issue_asks_for_are_shipped():
     assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140"}
 
 
-@pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_agent_acts_in_evaluation_as_in_its_training_wrappers(name):
+def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
     """The evaluation (SB3Policy holding actions, every control step recorded) and the training
-    stack (make_agent_env: DecisionPeriod, CostPenalty, AgentObservation) are separate code
-    paths: the same model, seed and number of control steps must give the same danger-field cost,
-    end-effector error and final state."""
-    import json
-
+    stack (make_agent_env: VelocityTarget, DecisionPeriod, CostPenalty, AgentObservation) are
+    separate code paths: the same model, seed and number of control steps must give the same
+    danger-field cost, end-effector error and final state."""
     from dfgym.training import make_agent_env
 
-    directory = policy_specs.shipped_agents()[name]
-    run = json.loads((directory / "run.json").read_text())
-    spec = policy_specs.parse_policy(name)
-    decisions = 30
     steps = decisions * spec.decision_period
     result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000, max_steps=steps))
     model = policy_specs.load_sb3(spec.path, spec.algo)
-    env = make_agent_env(spec.env_id, run["decision_period"], goal_offset=run.get("goal_offset", False))
+    env = make_agent_env(spec.env_id, run["decision_period"], goal_offset=run.get("goal_offset", False),
+                         velocity_target=run.get("velocity_target"))
     obs, _ = env.reset(seed=10_000)
     cost = 0.0
     for _ in range(decisions):
@@ -332,6 +327,67 @@ def test_shipped_agent_acts_in_evaluation_as_in_its_training_wrappers(name):
     assert result.metrics["danger_field_integral"] == pytest.approx(cost, rel=1e-9)
     assert result.metrics["final_error"] == pytest.approx(info["task_error"], rel=1e-12)
     assert result.metrics["min_distance"] == pytest.approx(min(result.series["min_distance"].min(), np.inf))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_agent_acts_in_evaluation_as_in_its_training_wrappers(name):
+    import json
+
+    directory = policy_specs.shipped_agents()[name]
+    assert_evaluation_acts_as_training(policy_specs.parse_policy(name), json.loads((directory / "run.json").read_text()))
+
+
+def test_velocity_target_agent_acts_in_evaluation_as_in_training(tmp_path):
+    """An (untrained) agent acting through VelocityTarget, saved as a run directory, drives the
+    evaluated env as the training wrappers drive it."""
+    import json
+
+    from stable_baselines3 import PPO
+
+    from dfgym.training import make_agent_env
+
+    env = make_agent_env("dfgym/IRB140Reach-v1", 10, goal_offset=True, velocity_target=0.25)
+    model = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"log_std_init": 0.0})
+    env.close()
+    with torch.no_grad():  # a policy that moves: a larger output layer than SB3's initial 0.01 gain
+        model.policy.action_net.weight.mul_(100.0)
+    model.save(tmp_path / "model.zip")
+    run = {"env_id": "dfgym/IRB140Reach-v1", "algo": "ppo", "decision_period": 10, "goal_offset": True,
+           "velocity_target": 0.25}
+    (tmp_path / "run.json").write_text(json.dumps(run))
+    spec = policy_specs.parse_policy(str(tmp_path))
+    assert spec.velocity_target == 0.25
+    assert_evaluation_acts_as_training(spec, run, decisions=40)
+
+
+def test_velocity_target_reaches_the_target_speed():
+    """The env gets (target - qd) / 40 ms in units of the action scale, clipped; held, the
+    simulated joints settle at the target speeds."""
+    from dfgym.wrappers import VELOCITY_TIME, VelocityTarget
+
+    env = VelocityTarget(gym.make("dfgym/IRB140Reach-v1"), 0.25)
+    model = env.unwrapped.robot_model
+    obs, _ = env.reset(seed=0)
+    target = np.array([0.5, -0.3, 0.2, 0.0, 0.4, -0.2])
+    wanted = target * 0.25 * np.asarray(model.qd_max)
+    given = []
+    inner = env.env.step
+
+    def record(action):
+        given.append(np.array(action))
+        return inner(action)
+
+    env.env.step = record
+    for _ in range(100):
+        expected = np.clip((wanted - obs["qd"]) / (VELOCITY_TIME * 40.0), -1, 1).astype(np.float32)
+        obs, *_ = env.step(target.astype(np.float32))
+        np.testing.assert_allclose(given[-1], expected, rtol=1e-6, atol=1e-7)
+    assert np.abs(obs["qd"] - wanted).max() < 0.02 * np.abs(wanted).max()
+    env.close()
+    with pytest.raises(ValueError, match="acceleration-controlled"):
+        VelocityTarget(gym.make(PLANAR), 0.25)
+    with pytest.raises(ValueError, match="velocity_target"):
+        VelocityTarget(gym.make("dfgym/IRB140Reach-v1"), 1.5)
 
 
 def test_corrupt_run_directory_is_rejected(tmp_path):
