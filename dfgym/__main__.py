@@ -170,7 +170,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _executor_arguments(parser: argparse.ArgumentParser) -> None:
-    """--jobs, --ray and --max-steps, shared by eval and sweep."""
+    """--jobs, --ray and --max-steps, shared by eval, sweep and rollout."""
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel episode processes (default: CPU count)")
     parser.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                         help="run the episodes as Ray tasks: on a local Ray instance of --jobs CPUs, or with ADDRESS "
@@ -415,7 +415,7 @@ def _run_tasks(args: argparse.Namespace, parser: argparse.ArgumentParser, tasks)
 
 
 def _check_run_options(args: argparse.Namespace) -> None:
-    """ValueError naming the first bad option shared by eval and sweep (before any episode)."""
+    """ValueError naming the first bad option shared by eval, sweep and rollout (before any episode)."""
     if args.episodes is not None and args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
     if args.seeds is not None and (min(args.seeds) < 0 or len(set(args.seeds)) < len(args.seeds)):
@@ -517,7 +517,8 @@ def stats_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
             groups[name] = [Path(d) for d in dirs.split(",")]
         if args.out is not None:
             _check_out(args.out)
-        rows = rl_stats.summarise(groups, metrics, args.reps, args.seed)
+        matrices = rl_stats.score_matrices(groups, metrics)
+        rows = rl_stats.summarise(matrices, args.reps, args.seed)
     except ValueError as error:
         parser.error(str(error))
     print(f"IQM with stratified-bootstrap 95% interval ({args.reps} resamples) over the runs' held-out episodes")
@@ -525,7 +526,7 @@ def stats_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         print(f"{row['group']:>16s}  {row['metric']:<24s} runs {row['runs']}  episodes {row['episodes']}  "
               f"mean {row['mean']:.4g}  IQM {row['iqm']:.4g} [{row['iqm_ci_low']:.4g}, {row['iqm_ci_high']:.4g}]")
     if args.out is not None:
-        for path in rl_stats.write_stats(args.out, groups, metrics, rows):
+        for path in rl_stats.write_stats(args.out, matrices, rows):
             print(f"wrote {path}")
     return 0
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,8 +25,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from dfgym.evaluation import EpisodeTask, run, storage_function, video_name
-from dfgym.policy_specs import PolicySpec, make_agent, parse_policy
+from dfgym._checks import integer
+from dfgym.evaluation import EpisodeTask, episode_env, run, storage_function, video_name
+from dfgym.policy_specs import PolicySpec, parse_policy
 from dfgym.video import EpisodeVideo
 
 
@@ -36,10 +38,9 @@ def default_dataset_id(env_id: str, policy: PolicySpec) -> str:
 
 
 def record_episode(task: EpisodeTask) -> dict:
-    """Run one episode and return its arrays (module docstring), ``seed`` and ``video``."""
-    env = gym.make(task.env_id, render_mode="rgb_array" if task.video_dir else None, **dict(task.env_kwargs))
+    """Run one episode and return its arrays (module docstring) and ``seed``."""
+    env, agent = episode_env(task)
     try:
-        agent = make_agent(task.policy, env, task.seed)
         storage = storage_function(env)
         dtype = env.action_space.dtype
         obs, info = env.reset(seed=task.seed)
@@ -60,7 +61,8 @@ def record_episode(task: EpisodeTask) -> dict:
             if video is not None:
                 video.step(len(actions), info)
         truncations[-1] = truncations[-1] or not terminations[-1]  # cut by max_steps: a time limit
-        video_path = None if video is None else str(video.write(Path(task.video_dir) / video_name(task)))
+        if video is not None:
+            video.write(Path(task.video_dir) / video_name(task))
     finally:
         env.close()
     return {
@@ -71,7 +73,6 @@ def record_episode(task: EpisodeTask) -> dict:
         "terminations": np.array(terminations),
         "truncations": np.array(truncations),
         "infos": {key: np.array([i[key] for i in infos]) for key in infos[0]},
-        "video": video_path,
     }
 
 
@@ -81,7 +82,8 @@ def _info(info: dict, obs, storage) -> dict:
 
 @contextlib.contextmanager
 def _datasets_root(root: Path | None):
-    """Minari's datasets root (``MINARI_DATASETS_PATH``) set to ``root`` while inside."""
+    """Minari's datasets root (``MINARI_DATASETS_PATH``) set to ``root`` while inside (for the
+    whole process: concurrent rollouts into different roots must run in different processes)."""
     if root is None:
         yield
         return
@@ -104,10 +106,13 @@ def dataset_path(dataset_id: str, root: Path | None = None) -> Path:
 
     try:
         parse_dataset_id(dataset_id)
-    except Exception as error:  # minari raises plain errors of several kinds for bad ids
-        raise ValueError(f"dataset_id {dataset_id!r}: not a Minari dataset id ({error})") from None
-    with _datasets_root(root):
-        return Path(get_dataset_path(dataset_id))
+    except Exception:  # minari raises errors of several kinds for bad ids
+        raise ValueError(f"dataset_id {dataset_id!r}: not a Minari dataset id, [NAMESPACE/]NAME-vN") from None
+    try:
+        with _datasets_root(root):
+            return Path(get_dataset_path(dataset_id))
+    except OSError as error:
+        raise ValueError(f"the Minari datasets root {root or '(MINARI_DATASETS_PATH)'} is not usable: {error}") from None
 
 
 def check_new_dataset(dataset_id: str, root: Path | None = None) -> Path:
@@ -132,35 +137,53 @@ def rollout(env_id: str, policy: str | PolicySpec = "passivity", seeds: Sequence
     ``video``: also an MP4 (or GIF) per episode in the dataset's ``videos`` folder; ``jobs`` and
     ``ray_address`` run the episodes as :func:`dfgym.evaluation.run` does.
     Returns the ``minari.MinariDataset``."""
-    from minari import create_dataset_from_buffers
-    from minari.data_collector import EpisodeBuffer
-
-    import dfgym
-
     spec = parse_policy(policy) if isinstance(policy, str) else policy
+    seeds = [integer("seeds", s, 0) for s in seeds]
+    if not seeds or len(set(seeds)) < len(seeds):
+        raise ValueError(f"seeds must be distinct integers >= 0, at least one, got {seeds}")
+    if max_steps is not None:
+        max_steps = integer("max_steps", max_steps, 1)
     dataset_id = dataset_id or default_dataset_id(env_id, spec)
     path = check_new_dataset(dataset_id, root)
     env_kwargs = tuple(sorted((env_kwargs or {}).items()))
     # the videos wait beside the dataset: Minari creates its folder only if it does not exist
     staging = path.parent / f".{path.name}-videos"
+    shutil.rmtree(staging, ignore_errors=True)  # left by a failed rollout
     video_dir = str(staging) if video else None
-    tasks = [EpisodeTask(env_id, spec, int(seed), max_steps, video_dir, env_kwargs) for seed in seeds]
-    episodes = run(tasks, jobs=jobs, progress=progress, ray_address=ray_address, episode=record_episode)
+    tasks = [EpisodeTask(env_id, spec, seed, max_steps, video_dir, env_kwargs) for seed in seeds]
+    try:
+        episodes = run(tasks, jobs=jobs, progress=progress, ray_address=ray_address, episode=record_episode)
+        description = (f"dfgym rollout: policy {spec.label} on {env_id}, seeds {', '.join(map(str, seeds))}"
+                       + (f", at most {max_steps} steps" if max_steps else ""))
+        dataset = _save(dataset_id, episodes, gym.make(env_id, **dict(env_kwargs)), spec.label, description, root)
+        if video:
+            staging.rename(path / "videos")
+        return dataset
+    except BaseException:
+        shutil.rmtree(path, ignore_errors=True)  # half written (it did not exist): a retry is not refused
+        raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _save(dataset_id: str, episodes: Sequence[dict], env: gym.Env, algorithm: str, description: str,
+          root: Path | None):
+    """``episodes`` (of :func:`record_episode`) as Minari dataset ``dataset_id`` of ``env`` (closed after)."""
+    from minari import create_dataset_from_buffers
+    from minari.data_collector import EpisodeBuffer
+
+    import dfgym
+
     buffers = [EpisodeBuffer(id=i, seed=e["seed"], observations=e["observations"], actions=e["actions"],
                              rewards=e["rewards"], terminations=e["terminations"], truncations=e["truncations"],
                              infos=e["infos"]) for i, e in enumerate(episodes)]
-    env = gym.make(env_id, **dict(env_kwargs))
     try:
         with _datasets_root(root), warnings.catch_warnings():
             # Minari's advice to name a code link and an e-mail: dfgym's version is in the requirements
             warnings.filterwarnings("ignore", message="`(code_permalink|author_email)` is set to None")
-            dataset = create_dataset_from_buffers(
-                dataset_id, buffers, env=env, eval_env=env.spec, algorithm_name=spec.label, author="dfgym",
-                description=f"dfgym rollout: policy {spec.label} on {env_id}, seeds {', '.join(str(t.seed) for t in tasks)}"
-                            + (f", at most {max_steps} steps" if max_steps else "") + f" (dfgym {dfgym.__version__})",
-                data_format="hdf5", requirements=[f"dfgym=={dfgym.__version__}"])
+            return create_dataset_from_buffers(
+                dataset_id, buffers, env=env, eval_env=env.spec, algorithm_name=algorithm, author="dfgym",
+                description=f"{description} (dfgym {dfgym.__version__})", data_format="hdf5",
+                requirements=[f"dfgym=={dfgym.__version__}"])
     finally:
         env.close()
-    if video:
-        staging.rename(path / "videos")
-    return dataset

@@ -70,15 +70,25 @@ def storage_function(env):
     return functools.partial(Policy.from_env(env).storage, check=False)  # the env's own observations
 
 
-def run_episode(task: EpisodeTask) -> EpisodeResult:
-    """Run one episode and compute its metrics."""
+def episode_env(task: EpisodeTask):
+    """The env of ``task`` (rendering if it records a video) and its policy; an SB3 policy runs
+    on one torch thread (one per worker process; also keeps it reproducible)."""
     if task.policy.path is not None:
         import torch
 
-        torch.set_num_threads(1)  # one thread per worker process; also keeps SB3 reproducible
+        torch.set_num_threads(1)
     env = gym.make(task.env_id, render_mode="rgb_array" if task.video_dir else None, **dict(task.env_kwargs))
     try:
-        agent = make_agent(task.policy, env, task.seed)
+        return env, make_agent(task.policy, env, task.seed)
+    except BaseException:
+        env.close()
+        raise
+
+
+def run_episode(task: EpisodeTask) -> EpisodeResult:
+    """Run one episode and compute its metrics."""
+    env, agent = episode_env(task)
+    try:
         recorder = EpisodeRecorder(env, storage_function(env))
         obs, info = env.reset(seed=task.seed)
         recorder.reset(obs, info)

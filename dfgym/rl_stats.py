@@ -21,9 +21,9 @@ import numpy as np
 
 from dfgym.metrics import METRIC_NAMES
 
-LOWER_IS_BETTER = ("danger_field_integral", "final_error", "time_to_goal", "collision_steps", "peak_danger_field",
-                   "peak_contact_force", "peak_ddf", "sdf_per_metre", "near_speed")
-"""Metrics whose performance profile counts the episodes at or below a threshold."""
+HIGHER_IS_BETTER = ("success", "goals_reached", "cycles", "min_distance")
+"""Metrics whose performance profile counts the episodes above a threshold; every other metric
+(costs, errors, forces, times) counts those at or below it."""
 PROFILE_POINTS = 101
 
 
@@ -49,6 +49,8 @@ def score_matrix(runs: Sequence[Path], metric: str) -> tuple[np.ndarray, list[in
             values = [float("nan") if e[metric] is None else float(e[metric]) for e in episodes]
         except (OSError, ValueError, KeyError, TypeError) as error:
             raise ValueError(f"run {run}: no readable held-out evaluation ({path}: {error})") from None
+        if not episodes:
+            raise ValueError(f"run {run}: its held-out evaluation ({path}) has no episodes")
         if seeds is None:
             seeds = run_seeds
         elif run_seeds != seeds:
@@ -66,7 +68,7 @@ def interval_estimates(groups: dict[str, np.ndarray], reps: int = 5000, seed: in
     resamples, seeded)."""
     library, metrics = _rliable()
     if reps < 100:
-        raise ValueError(f"reps must be >= 100, got {reps}")
+        raise ValueError(f"--reps must be >= 100, got {reps}")
     with warnings.catch_warnings():  # rliable hands arch a RandomState, which arch 7 deprecates
         warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
         estimates, intervals = library.get_interval_estimates(
@@ -77,31 +79,34 @@ def interval_estimates(groups: dict[str, np.ndarray], reps: int = 5000, seed: in
 
 def profiles(groups: dict[str, np.ndarray], metric: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Thresholds tau over the scores' range and, per group, rliable's performance profile: the
-    fraction of its scores above tau (at or below tau for :data:`LOWER_IS_BETTER` metrics)."""
+    fraction of its scores above tau (for :data:`HIGHER_IS_BETTER` metrics; else at or below tau)."""
     library, _ = _rliable()
     values = np.concatenate([g.ravel() for g in groups.values()])
     taus = np.linspace(values.min(), values.max(), PROFILE_POINTS)
     above, _ = library.create_performance_profile(groups, taus)
-    lower = metric in LOWER_IS_BETTER
+    lower = metric not in HIGHER_IS_BETTER
     return taus, {g: 1.0 - np.asarray(f, dtype=np.float64) if lower else np.asarray(f, dtype=np.float64)
                   for g, f in above.items()}
 
 
-def summarise(groups: dict[str, Sequence[Path]], metrics: Sequence[str], reps: int = 5000, seed: int = 0) -> list[dict]:
-    """A row per (group, metric): runs, held-out episodes per run, mean, IQM and its 95% interval."""
+def score_matrices(groups: dict[str, Sequence[Path]], metrics: Sequence[str]) -> dict[str, dict[str, np.ndarray]]:
+    """Metric -> group -> its :func:`score_matrix`."""
+    return {metric: {group: score_matrix(runs, metric)[0] for group, runs in groups.items()} for metric in metrics}
+
+
+def summarise(matrices: dict[str, dict[str, np.ndarray]], reps: int = 5000, seed: int = 0) -> list[dict]:
+    """A row per (group, metric) of :func:`score_matrices`: runs, held-out episodes per run,
+    mean, IQM and its 95% interval."""
     rows = []
-    for metric in metrics:
-        matrices = {}
-        for group, runs in groups.items():
-            matrices[group], seeds = score_matrix(runs, metric)
-        for group, (iqm, low, high) in interval_estimates(matrices, reps, seed).items():
-            scores = matrices[group]
+    for metric, by_group in matrices.items():
+        for group, (iqm, low, high) in interval_estimates(by_group, reps, seed).items():
+            scores = by_group[group]
             rows.append({"group": group, "metric": metric, "runs": scores.shape[0], "episodes": scores.shape[1],
                          "mean": float(scores.mean()), "iqm": iqm, "iqm_ci_low": low, "iqm_ci_high": high})
     return rows
 
 
-def write_stats(out: Path, groups: dict[str, Sequence[Path]], metrics: Sequence[str], rows: Sequence[dict]) -> list[Path]:
+def write_stats(out: Path, matrices: dict[str, dict[str, np.ndarray]], rows: Sequence[dict]) -> list[Path]:
     """``out/stats.csv`` (the rows of :func:`summarise`), ``out/profiles.csv`` (metric, tau, one
     column per group) and ``out/profiles.png`` (one panel per metric)."""
     import matplotlib
@@ -116,18 +121,19 @@ def write_stats(out: Path, groups: dict[str, Sequence[Path]], metrics: Sequence[
         writer.writeheader()
         writer.writerows({k: repr(v) if isinstance(v, float) else v for k, v in row.items()} for row in rows)
     table = out / "profiles.csv"
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4), layout="constrained", squeeze=False)
+    groups = list(next(iter(matrices.values())))
+    fig, axes = plt.subplots(1, len(matrices), figsize=(5 * len(matrices), 4), layout="constrained", squeeze=False)
     with table.open("w", newline="") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(["metric", "tau", *groups])
-        for ax, metric in zip(axes[0], metrics):
-            taus, fractions = profiles({g: score_matrix(r, metric)[0] for g, r in groups.items()}, metric)
+        for ax, (metric, by_group) in zip(axes[0], matrices.items()):
+            taus, fractions = profiles(by_group, metric)
             for i, tau in enumerate(taus):
                 writer.writerow([metric, repr(float(tau)), *(repr(float(fractions[g][i])) for g in groups)])
             for group in groups:
                 ax.plot(taus, fractions[group], label=group)
             ax.set_xlabel(f"{metric} threshold tau")
-            ax.set_ylabel("fraction of episodes " + ("<= tau" if metric in LOWER_IS_BETTER else "> tau"))
+            ax.set_ylabel("fraction of episodes " + ("> tau" if metric in HIGHER_IS_BETTER else "<= tau"))
             ax.set_ylim(-0.02, 1.02)
             ax.legend(fontsize=8)
     fig.suptitle("performance profiles over all runs' held-out episodes (rliable)")

@@ -47,9 +47,10 @@ def ffmpeg_binary() -> str | None:
     """The ffmpeg executable: imageio-ffmpeg's, or one on the PATH; None if neither."""
     try:
         import imageio_ffmpeg
-    except ImportError:
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):  # not installed, or its binary missing for this platform
         return shutil.which("ffmpeg")
-    return imageio_ffmpeg.get_ffmpeg_exe()
 
 
 def write_video(frames: Sequence[np.ndarray], stem: Path, fps: int, captions: Sequence[str] | None = None,
@@ -74,25 +75,24 @@ def write_video(frames: Sequence[np.ndarray], stem: Path, fps: int, captions: Se
         raise ValueError("fmt 'mp4' needs ffmpeg: pip install 'dfgym[video]'")
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
-    height, width = frames[0].shape[:2]
-    if ffmpeg is not None:
-        matplotlib.rcParams["animation.ffmpeg_path"] = ffmpeg
-        # H.264 in yuv420p, which browsers play, needs even sizes: the figure is rounded up
-        width, height = width + width % 2, height + height % 2
+    if ffmpeg is not None:  # H.264 in yuv420p, which browsers play (matplotlib makes the frame size even)
         path, writer = stem.with_suffix(".mp4"), animation.FFMpegWriter(
             fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p", "-movflags", "+faststart"])
     else:
         path, writer = stem.with_suffix(".gif"), animation.PillowWriter(fps=fps)
+    height, width = frames[0].shape[:2]
     fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
-    ax = fig.add_axes((0, 0, 1, 1))
-    ax.axis("off")
-    image = ax.imshow(frames[0])
-    text = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", family="monospace", fontsize=9,
-                   bbox=dict(facecolor="white", alpha=0.7, edgecolor="none"))
-    with writer.saving(fig, str(path), dpi=100):
-        for i, frame in enumerate(frames):
-            image.set_data(frame)
-            text.set_text("" if captions is None else captions[i])
-            writer.grab_frame()
-    plt.close(fig)
+    try:
+        ax = fig.add_axes((0, 0, 1, 1))
+        ax.axis("off")
+        image = ax.imshow(frames[0])
+        text = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", family="monospace", fontsize=9,
+                       bbox=dict(facecolor="white", alpha=0.7, edgecolor="none"))
+        with matplotlib.rc_context({"animation.ffmpeg_path": ffmpeg or "ffmpeg"}), writer.saving(fig, str(path), dpi=100):
+            for i, frame in enumerate(frames):
+                image.set_data(frame)
+                text.set_text("" if captions is None else captions[i])
+                writer.grab_frame()
+    finally:
+        plt.close(fig)
     return path

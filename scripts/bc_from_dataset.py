@@ -24,17 +24,15 @@ from stable_baselines3 import PPO
 from dfgym.wrappers import AgentObservation
 
 
-def features(dataset, goal_offset: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """(observations, actions) of every step of ``dataset`` as AgentObservation vectors (the
-    observation before each action) and float32 actions."""
-    view = AgentObservation(dataset.recover_environment(), goal_offset)
+def features(dataset, view: AgentObservation) -> tuple[np.ndarray, np.ndarray]:
+    """(observations, actions) of every step of ``dataset``: the observation before each action
+    as ``view`` shows it to an agent, and the float32 action."""
     xs, ys = [], []
     for episode in dataset.iterate_episodes():
         obs = episode.observations
         for t in range(len(episode.actions)):
             xs.append(view.observation({key: value[t] for key, value in obs.items()}))
         ys.append(episode.actions)
-    view.close()
     return np.stack(xs), np.concatenate(ys).astype(np.float32)
 
 
@@ -45,8 +43,8 @@ def fit(dataset, out: Path, epochs: int = 500, seed: int = 0, net_arch=(64, 64))
     The network learns standardised actions from standardised observations; both affine maps
     are then folded into its first and last layers, so the saved policy is a plain MlpPolicy.
     """
-    x, y = features(dataset)
     env = AgentObservation(dataset.recover_environment(), goal_offset=True)
+    x, y = features(dataset, env)
     model = PPO("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs={"net_arch": list(net_arch)})
     env.close()
     policy = model.policy

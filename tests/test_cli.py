@@ -1,5 +1,6 @@
 """``dfgym eval``: argument errors, SB3 files, and short end-to-end runs that are reproducible."""
 
+import re
 import subprocess
 import sys
 
@@ -247,11 +248,44 @@ def test_video_is_mp4_with_ffmpeg_and_gif_without(tmp_path, monkeypatch):
     assert path.suffix == ".mp4"
     decode = subprocess.run([video.ffmpeg_binary(), "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
                             capture_output=True, check=True)
-    assert "Video: h264" in decode.stderr.decode() and "162x122" in decode.stderr.decode()  # rounded up to even
-    decoded = np.frombuffer(decode.stdout, np.uint8).reshape(-1, 122, 162, 3)
+    size = re.search(r"Video: h264.*?, (\d+)x(\d+)", decode.stderr.decode())
+    width, height = int(size.group(1)), int(size.group(2))
+    assert width % 2 == 0 == height % 2 and abs(width - 161) <= 1 and abs(height - 121) <= 1
+    decoded = np.frombuffer(decode.stdout, np.uint8).reshape(-1, height, width, 3)
     assert len(decoded) == 4
     assert abs(float(decoded[3][60:].mean()) - 180.0) < 8.0  # the frame's grey level, below the caption
     monkeypatch.setattr(video, "ffmpeg_binary", lambda: None)
     assert video.write_video(frames, tmp_path / "g", fps=25).suffix == ".gif"
     with pytest.raises(ValueError, match="dfgym\\[video\\]"):
         video.write_video(frames, tmp_path / "m", fps=25, fmt="mp4")
+
+
+NO_EXTRAS = '''
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in {"minari", "imageio_ffmpeg", "rliable", "tensorboard", "h5py", "arch", "ray"}:
+            raise ImportError(f"{name} blocked")
+sys.meta_path.insert(0, Block())
+from dfgym.__main__ import main
+try:
+    main(["rollout", "--env", "PlanarReach-v1", "--out", sys.argv[1] + "/data"])
+except SystemExit as done:
+    print("rollout exit", done.code)
+sys.exit(main(["eval", "--env", "PlanarReach-v1", "--policy", "pd", "--seeds", "0", "--max-steps", "30", "--jobs", "1",
+               "--no-progress", "--video", "--out", sys.argv[1] + "/eval"]))
+'''
+
+
+def test_the_core_install_needs_no_optional_extra(tmp_path):
+    """With Minari, imageio-ffmpeg, rliable, TensorBoard and Ray missing, dfgym eval --video
+    runs (a GIF unless an ffmpeg is on the PATH) and writes report.html; rollout names its extra."""
+    import shutil
+
+    result = subprocess.run([sys.executable, "-c", NO_EXTRAS, str(tmp_path)], capture_output=True, text=True,
+                            cwd=tmp_path, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "rollout exit 2" in result.stdout and "pip install 'dfgym[data]'" in result.stderr
+    assert (tmp_path / "eval" / "report.html").is_file()
+    expected = ".mp4" if shutil.which("ffmpeg") else ".gif"
+    assert [p.suffix for p in (tmp_path / "eval" / "videos").iterdir()] == [expected]

@@ -2,7 +2,7 @@
 and behaviour cloning from a dataset that ``dfgym eval`` then scores."""
 
 import csv
-import sys
+import importlib.util
 from pathlib import Path
 
 import gymnasium as gym
@@ -30,7 +30,7 @@ def planar_dataset(tmp_path_factory):
     return root
 
 
-def load(root: Path, dataset_id: str = DATASET, monkeypatch=None):
+def load(root: Path, monkeypatch, dataset_id: str = DATASET):
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(root))
     return minari.load_dataset(dataset_id)
 
@@ -41,7 +41,7 @@ def test_dataset_replays_in_the_env_step_for_step(planar_dataset, monkeypatch):
     is the controller's storage function, and the cost is control_dt times the danger field."""
     from dfgym.policies import make_policy
 
-    dataset = load(planar_dataset, monkeypatch=monkeypatch)
+    dataset = load(planar_dataset, monkeypatch)
     assert dataset.total_episodes == 2 and dataset.total_steps == 400
     env = dataset.recover_environment()
     assert env.spec.id == ENV and env.spec.kwargs == gym.spec(ENV).kwargs
@@ -66,12 +66,20 @@ def test_dataset_replays_in_the_env_step_for_step(planar_dataset, monkeypatch):
     env.close()
 
 
-def test_same_seeds_same_dataset_files_whatever_jobs(planar_dataset, tmp_path):
-    rollout(tmp_path, "--policy", "passivity", "--episodes", "2", "--max-steps", "200", "--jobs", "2")
-    files = sorted(p.relative_to(planar_dataset) for p in planar_dataset.rglob("*") if p.is_file())
-    assert files and files == sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
+def same_files(a: Path, b: Path) -> None:
+    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
+    assert files and files == sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
     for name in files:
-        assert (planar_dataset / name).read_bytes() == (tmp_path / name).read_bytes(), name
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+def test_same_seeds_same_dataset_files_whatever_jobs(planar_dataset, tmp_path):
+    rollout(tmp_path / "2", "--policy", "passivity", "--episodes", "2", "--max-steps", "200", "--jobs", "2")
+    same_files(planar_dataset, tmp_path / "2")
+    # a trained agent (SB3, torch) too
+    for jobs in ("1", "2"):
+        rollout(tmp_path / f"ppo{jobs}", "--policy", "ppo-planar", "--episodes", "2", "--max-steps", "100", "--jobs", jobs)
+    same_files(tmp_path / "ppo1", tmp_path / "ppo2")
 
 
 @pytest.mark.parametrize("args, message", [
@@ -94,17 +102,41 @@ def test_behaviour_cloning_from_a_dataset_scored_by_eval(tmp_path, monkeypatch, 
     """scripts/bc_from_dataset.py fits the passivity controller's actions (R^2 of the saved,
     folded policy on the dataset's own observations) and dfgym eval scores the result."""
     rollout(tmp_path / "data", "--policy", "passivity", "--episodes", "2", "--max-steps", "1500", "--jobs", "1")
-    monkeypatch.syspath_prepend(str(SCRIPTS))
-    from bc_from_dataset import fit
-
-    r2 = fit(load(tmp_path / "data", monkeypatch=monkeypatch), tmp_path / "bc", epochs=300)
+    script = importlib.util.spec_from_file_location("bc_from_dataset", SCRIPTS / "bc_from_dataset.py")
+    bc = importlib.util.module_from_spec(script)
+    script.loader.exec_module(bc)
+    r2 = bc.fit(load(tmp_path / "data", monkeypatch), tmp_path / "bc", epochs=300)
     assert r2 > 0.9
     assert main(["eval", "--env", "PlanarReach-v1", "--policy", str(tmp_path / "bc"), "--seeds", "0",
                  "--max-steps", "100", "--jobs", "1", "--no-progress", "--out", str(tmp_path / "eval")]) == 0
     with (tmp_path / "eval" / "episodes.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [r["policy"] for r in rows] == ["ppo:bc"] and float(rows[0]["steps"]) == 100
-    sys.modules.pop("bc_from_dataset")
+
+
+def test_failed_rollout_leaves_nothing_behind(tmp_path, monkeypatch):
+    """An episode that fails: no dataset, no staged videos; the same id then works."""
+    import dfgym.datasets
+
+    def failing(task):
+        raise RuntimeError("worker failed")
+
+    monkeypatch.setattr(dfgym.datasets, "record_episode", failing)
+    with pytest.raises(RuntimeError, match="worker failed"):
+        dfgym.datasets.rollout(ENV, "pd", [7], 10, tmp_path, video=True, progress=False)
+    assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == []
+    monkeypatch.undo()
+    dfgym.datasets.rollout(ENV, "pd", [0], 10, tmp_path, video=True, progress=False)
+    assert [p.name for p in (tmp_path / "dfgym/PlanarReach-v1/pd-v0/videos").iterdir()] == ["PlanarReach-v1_pd_seed0.mp4"]
+
+
+@pytest.mark.parametrize("kwargs, message", [({"seeds": []}, "seeds"), ({"seeds": [1, 1]}, "seeds"),
+                                             ({"max_steps": 0}, "max_steps")])
+def test_rollout_api_checks_its_arguments(tmp_path, kwargs, message):
+    import dfgym
+
+    with pytest.raises(ValueError, match=message):
+        dfgym.rollout(ENV, "pd", **{"seeds": [0], "root": tmp_path, **kwargs})
 
 
 def test_rollout_video_and_env_kwargs(tmp_path, monkeypatch):
@@ -117,6 +149,6 @@ def test_rollout_video_and_env_kwargs(tmp_path, monkeypatch):
     assert [v.name for v in videos] == ["PlanarReach-v1_pd_seed3.mp4"]
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(videos[0]))
     assert frames == 1 + 100 // 10  # t = 0, then every 10 control steps of 4 ms
-    env = load(tmp_path, "dfgym/PlanarReach-v1/pd-v0", monkeypatch).recover_environment()
+    env = load(tmp_path, monkeypatch, "dfgym/PlanarReach-v1/pd-v0").recover_environment()
     assert env.unwrapped.danger_field_params.eps == 0.3
     env.close()

@@ -3,6 +3,7 @@
 to load, no console error; the cells are the evaluation's numbers; a screenshot is taken."""
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -15,6 +16,8 @@ import pytest
 from dfgym.__main__ import main
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+if CHROMIUM is None and os.environ.get("DFGYM_REQUIRE_BROWSER"):  # .ci/run sets it: the test must run there
+    raise RuntimeError("DFGYM_REQUIRE_BROWSER is set but no chromium is installed")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="needs Debian's chromium (apt-get install chromium; .ci/run does)")
 
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
