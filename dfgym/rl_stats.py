@@ -82,7 +82,10 @@ def profiles(groups: dict[str, np.ndarray], metric: str) -> tuple[np.ndarray, di
     fraction of its scores above tau (for :data:`HIGHER_IS_BETTER` metrics; else at or below tau)."""
     library, _ = _rliable()
     values = np.concatenate([g.ravel() for g in groups.values()])
-    taus = np.linspace(values.min(), values.max(), PROFILE_POINTS)
+    low, high = float(values.min()), float(values.max())
+    if low == high:  # every episode scored the same: thresholds on both sides of it
+        low, high = low - 0.5, high + 0.5
+    taus = np.linspace(low, high, PROFILE_POINTS)
     above, _ = library.create_performance_profile(groups, taus)
     lower = metric not in HIGHER_IS_BETTER
     return taus, {g: 1.0 - np.asarray(f, dtype=np.float64) if lower else np.asarray(f, dtype=np.float64)

@@ -76,6 +76,14 @@ def test_iqm_intervals_and_profiles_against_independent_computations(groups, tmp
     assert (out / "profiles.png").stat().st_size > 10_000
 
 
+def test_profile_of_identical_scores_spans_them():
+    from dfgym import rl_stats
+
+    taus, fractions = rl_stats.profiles({"a": np.zeros((2, 5))}, "success")
+    assert taus[0] < 0.0 < taus[-1]
+    assert fractions["a"][0] == 1.0 and fractions["a"][-1] == 0.0  # all above the lowest tau, none above the highest
+
+
 @pytest.mark.parametrize("problem, message", [
     ("seeds", "other seeds"), ("missing", "no readable held-out evaluation"), ("nan", "not defined on every episode"),
     ("syntax", "--group"),
