@@ -101,13 +101,8 @@ def _parser() -> argparse.ArgumentParser:
                              formatter_class=argparse.RawDescriptionHelpFormatter)
     ev.add_argument("--env", action="append", metavar="ID", help="env id (repeatable; default: every id in dfgym.ENV_IDS)")
     ev.add_argument("--policy", action="append", metavar="P", help="built-in or shipped agent name, train DIR, or PATH.zip:ALGO (repeatable; default: every built-in and shipped agent)")
-    seeds = ev.add_mutually_exclusive_group()
-    seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
-    seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
-    ev.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
-                    help="keyword arguments of every env (VALUE a Python literal, else a string), e.g. eps=0.3")
-    ev.add_argument("--policy-params", nargs="+", default=[], metavar="KEY=VALUE",
-                    help="parameters of the built-in controllers, e.g. alpha=2.0 k_d=20")
+    _seed_arguments(ev, f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
+    _parameter_arguments(ev)
     _executor_arguments(ev)
     ev.add_argument("--out", type=Path, metavar="DIR", help="write CSV, JSON, Markdown table and plots here "
                     "(and each episode as it finishes, in DIR/episodes)")
@@ -125,9 +120,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="KEY=V1,V2,... (a grid axis) or KEY=LOW:HIGH[:log] (with --sample); repeatable")
     sw.add_argument("--sample", type=int, metavar="N", help="N points drawn at random instead of the grid")
     sw.add_argument("--sample-seed", type=int, default=0, metavar="S", help="seed of --sample (default 0)")
-    sweep_seeds = sw.add_mutually_exclusive_group()
-    sweep_seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 per point (default {DEFAULT_SWEEP_EPISODES})")
-    sweep_seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
+    _seed_arguments(sw, f"seeds 0..N-1 per point (default {DEFAULT_SWEEP_EPISODES})")
     sw.add_argument("--safety", default="min_distance", metavar="METRIC",
                     help="safety metric of the Pareto front against the time to goal (default min_distance; "
                          "e.g. peak_danger_field, near_speed)")
@@ -140,11 +133,8 @@ def _parser() -> argparse.ArgumentParser:
                              description=ROLLOUT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     ro.add_argument("--env", required=True, metavar="ID", help="env id, e.g. PlanarReach-v1")
     ro.add_argument("--policy", default="passivity", metavar="P", help="as for dfgym eval (default passivity)")
-    rollout_seeds = ro.add_mutually_exclusive_group()
-    rollout_seeds.add_argument("--episodes", type=int, metavar="N", help=f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
-    rollout_seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
-    ro.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE", help="keyword arguments of the env")
-    ro.add_argument("--policy-params", nargs="+", default=[], metavar="KEY=VALUE", help="parameters of a built-in controller")
+    _seed_arguments(ro, f"seeds 0..N-1 (default {DEFAULT_EPISODES})")
+    _parameter_arguments(ro)
     _executor_arguments(ro)
     ro.add_argument("--out", type=Path, metavar="DIR", help="Minari datasets root to write into (default: Minari's, "
                     "MINARI_DATASETS_PATH or ~/.minari/datasets)")
@@ -167,6 +157,26 @@ def _parser() -> argparse.ArgumentParser:
     _train_arguments(tr)
     tr.set_defaults(handler=train_command, subparser=tr)
     return parser
+
+
+def _seed_arguments(parser: argparse.ArgumentParser, episodes_help: str) -> None:
+    """--episodes N or --seeds S ..., shared by eval, sweep and rollout (read by :func:`_seeds`)."""
+    seeds = parser.add_mutually_exclusive_group()
+    seeds.add_argument("--episodes", type=int, metavar="N", help=episodes_help)
+    seeds.add_argument("--seeds", type=int, nargs="+", metavar="S", help="explicit seeds")
+
+
+def _seeds(args: argparse.Namespace, default_episodes: int) -> list[int]:
+    """The seeds --seeds or --episodes ask for (seeds 0..default_episodes-1 if neither)."""
+    return args.seeds if args.seeds is not None else list(range(args.episodes or default_episodes))
+
+
+def _parameter_arguments(parser: argparse.ArgumentParser) -> None:
+    """--env-kwargs and --policy-params, shared by eval and rollout."""
+    parser.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY=VALUE",
+                        help="keyword arguments of every env (VALUE a Python literal, else a string), e.g. eps=0.3")
+    parser.add_argument("--policy-params", nargs="+", default=[], metavar="KEY=VALUE",
+                        help="parameters of the built-in controllers, e.g. alpha=2.0 k_d=20")
 
 
 def _executor_arguments(parser: argparse.ArgumentParser) -> None:
@@ -346,7 +356,7 @@ def eval_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> i
     except ValueError as error:
         parser.error(str(error))
     default_seeds = args.seeds is None and args.episodes is None
-    seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_EPISODES))
+    seeds = _seeds(args, DEFAULT_EPISODES)
     notes = [f"seeds {_list(seeds)}; mean over seeds with 95% Student-t interval"]
     if args.max_steps is not None:
         notes.append(f"every episode capped at {args.max_steps} steps")
@@ -451,7 +461,7 @@ def sweep_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         routed = [sweep.route(env_id, spec, point, env_side) for point in values]
     except ValueError as error:
         parser.error(str(error))
-    seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_SWEEP_EPISODES))
+    seeds = _seeds(args, DEFAULT_SWEEP_EPISODES)
     results, ran = _run_tasks(args, parser, sweep.tasks(env_id, spec, routed, seeds, args.max_steps))
     summary = sweep.summarise(results, len(values))
     front = sweep.front_of(summary, args.safety)
@@ -490,7 +500,7 @@ def rollout_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -
         datasets.check_new_dataset(dataset_id, args.out)
     except ValueError as error:
         parser.error(str(error))
-    seeds = args.seeds if args.seeds is not None else list(range(args.episodes or DEFAULT_EPISODES))
+    seeds = _seeds(args, DEFAULT_EPISODES)
     start = time.perf_counter()
     dataset = datasets.rollout(env_id, spec, seeds, args.max_steps, args.out, dataset_id, dict(env_kwargs), args.jobs,
                                args.video, not args.no_progress, args.ray)

@@ -35,8 +35,8 @@ def _rliable():
     return library, metrics
 
 
-def score_matrix(runs: Sequence[Path], metric: str) -> tuple[np.ndarray, list[int]]:
-    """(runs x held-out seeds) of ``metric`` from each run's ``evaluation.json``, and the seeds;
+def score_matrix(runs: Sequence[Path], metric: str) -> np.ndarray:
+    """(runs x held-out seeds) of ``metric`` from each run's ``evaluation.json``;
     ValueError naming the run that has none, other seeds, or a NaN (e.g. a time to goal never reached)."""
     if metric not in METRIC_NAMES:
         raise ValueError(f"metric {metric!r}: one of {', '.join(METRIC_NAMES)}")
@@ -60,7 +60,7 @@ def score_matrix(runs: Sequence[Path], metric: str) -> tuple[np.ndarray, list[in
         rows.append(values)
     if not rows:
         raise ValueError("a group needs at least one run")
-    return np.array(rows), seeds
+    return np.array(rows)
 
 
 def interval_estimates(groups: dict[str, np.ndarray], reps: int = 5000, seed: int = 0) -> dict[str, tuple[float, float, float]]:
@@ -94,7 +94,7 @@ def profiles(groups: dict[str, np.ndarray], metric: str) -> tuple[np.ndarray, di
 
 def score_matrices(groups: dict[str, Sequence[Path]], metrics: Sequence[str]) -> dict[str, dict[str, np.ndarray]]:
     """Metric -> group -> its :func:`score_matrix`."""
-    return {metric: {group: score_matrix(runs, metric)[0] for group, runs in groups.items()} for metric in metrics}
+    return {metric: {group: score_matrix(runs, metric) for group, runs in groups.items()} for metric in metrics}
 
 
 def summarise(matrices: dict[str, dict[str, np.ndarray]], reps: int = 5000, seed: int = 0) -> list[dict]:
