@@ -31,6 +31,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import dfgym  # noqa: F401  (registers the envs)
@@ -103,6 +104,7 @@ def fps(make_env, n_envs: int, steps: int, repeat: int) -> float:
                                vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None)
         try:
             model = PPO("MlpPolicy", vec_env, seed=seed, device="cpu", verbose=0, **PPO_SETUP)
+            model.set_logger(Logger(None, []))  # SB3's default logger leaves an empty SB3-* folder in /tmp
             start = time.perf_counter()
             model.learn(total_timesteps=steps)
             rates.append(model.num_timesteps / (time.perf_counter() - start))

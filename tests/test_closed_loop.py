@@ -466,3 +466,57 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     assert rise[free].max() < 0.01  # J: measured -4e-4 at eps >= 0.3, 8.5e-3 at 0.1 (the 40 rad/s^2 limit)
     assert max_storage_increase(record.storage, record.new_goal) < 0.2  # contact onsets: 0.010-0.151 J
     assert passivity_slack(record.storage, record.power, record.dt, record.new_goal) < 0.2  # 0.075-0.154 J
+
+
+def _passivity_record(env_id: str, steps: int, env_kwargs=None, **gains):
+    """The recorder's record of ``steps`` steps (or the episode) of the passivity controller
+    with ``gains`` from seed 0."""
+    from dfgym.evaluation import storage_function
+    from dfgym.recorder import EpisodeRecorder
+
+    env = gym.make(env_id, **(env_kwargs or {}))
+    policy = PassivityController.from_env(env, **gains)
+    recorder = EpisodeRecorder(env, storage_function(env))
+    obs, info = env.reset(seed=0)
+    recorder.reset(obs, info)
+    for _ in range(steps):
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        recorder.step(obs, info, 0.0)
+        if terminated or truncated:
+            break
+    env.close()
+    return recorder.record()
+
+
+@pytest.mark.parametrize("eps", [0.1, 0.3, 0.5, 1.0])
+def test_planar_held_torque_law_stays_passive(eps):
+    """The planar arm's torque held over 4 ms (PyBullet integrating at 2 ms) keeps V of eq 10
+    falling at every step and (13) holding at eps 0.1-1.0 while the posts move past the arm
+    (measured: V falls by at least 4.6e-5 J a step, slack 0)."""
+    record = _passivity_record("dfgym/PlanarMoving-v1", 3000, {"eps": eps})
+    assert record.min_distance.min() < 0.15  # the field acts: the arm passes within 15 cm of a post
+    assert max_storage_increase(record.storage) < 0.0
+    assert passivity_slack(record.storage, record.power, record.dt) <= 1e-9
+
+
+@pytest.mark.parametrize("gain, inside, outside, env_id, steps", [
+    ("beta", 50.0, 100.0, "dfgym/PlanarMoving-v1", 1500),
+    ("alpha", 100.0, 200.0, "dfgym/PlanarRandom-v1", 3000),
+])
+def test_planar_gain_limits_mark_where_passivity_ends(monkeypatch, gain, inside, outside, env_id, steps):
+    """The planar spec's max_gains (docs/measurements.md) sit where the held torque law stops
+    being passive: at the limit (13) holds to 1e-3 J; at twice it, allowed here by lifting the
+    limit, it fails by more than 0.04 J within the first 6-12 s (measured: beta 100 0.047 J,
+    alpha 200 4.6 J). With the spec's limits in place the outside value is refused by name."""
+    from dfgym.robots import ROBOTS
+
+    env = gym.make(env_id)
+    with pytest.raises(ValueError, match=rf"{gain} = {outside}: above {inside}, .* measured stable"):
+        PassivityController.from_env(env, **{gain: outside})
+    env.close()
+    monkeypatch.setitem(ROBOTS["planar2dof"].controller, "max_gains", {})
+    slack = {value: passivity_slack((r := _passivity_record(env_id, steps, **{gain: value})).storage, r.power, r.dt)
+             for value in (inside, outside)}
+    print(f"{env_id} {gain}: slack of (13) {slack[inside]:.3g} J at {inside}, {slack[outside]:.3g} J at {outside}")
+    assert slack[inside] < 1e-3
+    assert slack[outside] > 0.04

@@ -386,6 +386,8 @@ def test_firas_gain_and_threshold_from_an_influence_distance():
         FirasController.from_env(env, influence_distance=-0.3)
     with pytest.raises(ValueError, match="repulsion_gain"):
         FirasController.from_env(env, repulsion_gain=0.0)
+    with pytest.raises(ValueError, match=r"repulsion_gain = 2000.0: above 1000.0, .* on 'planar2dof' was measured stable"):
+        FirasController.from_env(env, repulsion_gain=2000.0)  # the planar spec's max_gains
 
 
 def test_held_damping_outside_the_stable_range_is_refused():
@@ -426,6 +428,28 @@ def test_passivity_refuses_an_eps_below_its_measured_stable_range():
     with pytest.raises(ValueError, match="eps"):
         PassivityController.from_env(fake_env(IRB, "acceleration", eps=0.05, goal_size=7))
     PassivityController.from_env(fake_env(IRB, "acceleration", eps=0.1, goal_size=7))
+
+
+def test_gains_above_their_measured_stable_range_are_refused():
+    """Each robot spec's max_gains (docs/measurements.md): above them the loop was measured to
+    break (13) or run into kN contacts (Panda: constant alpha 5 hit the environment at 2.6 kN;
+    IRB-140: alpha = FieldGain(5) broke (13) by 26 J). Constants and FieldGain factors have
+    their own limits; the limits themselves pass."""
+    panda = fake_env(load_robot("franka_panda"), "torque", eps=2.0, goal_size=7, control_dt=0.001)
+    irb = fake_env(IRB, "acceleration", eps=0.5, goal_size=7)
+    with pytest.raises(ValueError, match=r"alpha = 5\.0: above 0\.5, .* on 'franka_panda'"):
+        PassivityController.from_env(panda, alpha=5.0)
+    with pytest.raises(ValueError, match=r"alpha = FieldGain\(0\.1\): above 0\.05"):
+        PassivityController.from_env(panda, alpha=FieldGain(0.1))
+    with pytest.raises(ValueError, match=r"alpha = FieldGain\(5\.0\): above 2\.0, .* on 'irb140'"):
+        PassivityController.from_env(irb, alpha=FieldGain(5.0))
+    with pytest.raises(ValueError, match=r"beta = 600\.0: above 500\.0"):
+        PassivityController.from_env(irb, beta=600.0)
+    with pytest.raises(ValueError, match=r"repulsion_gain = 500\.0: above 400\.0"):
+        FirasController.from_env(irb, repulsion_gain=500.0)
+    PassivityController.from_env(panda, alpha=0.5, beta=FieldGain(5.0))
+    PassivityController.from_env(irb, alpha=50.0, beta=FieldGain(50.0))
+    FirasController.from_env(irb, repulsion_gain=400.0)
 
 
 def _point_segment(p, a, b) -> float:

@@ -20,6 +20,7 @@ import numpy as np
 
 from dfgym._checks import positive
 from dfgym.danger_field import DangerFieldParams
+from dfgym.gains import FieldGain
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive
 from dfgym.robots import CONTROL_MODES, ROBOTS
@@ -47,6 +48,20 @@ def spec_default(robot_name: str, name: str):
     spec, or no such default in it)."""
     spec = ROBOTS.get(robot_name)
     return None if spec is None else spec.controller.get(name)
+
+
+def check_gain(robot_name: str, policy: str, name: str, value) -> None:
+    """Refuse gain ``name`` of ``policy`` above the largest the robot spec's ``max_gains``
+    gives for it (measured stable, docs/measurements.md): key ``name`` for a constant,
+    ``name + "_per_field"`` for a :class:`~dfgym.gains.FieldGain`'s factor (no key: no limit)."""
+    per_field = isinstance(value, FieldGain)
+    limit = (spec_default(robot_name, "max_gains") or {}).get(f"{name}_per_field" if per_field else name)
+    size = value.factor if per_field else value
+    if limit is not None and size > limit:
+        what = f"{name} = FieldGain({size})" if per_field else f"{name} = {size}"
+        raise ValueError(f"{what}: above {limit}, the largest at which the {policy} controller on {robot_name!r} was "
+                         f"measured stable (docs/measurements.md: above it, V of eq 10 rises and inequality (13) fails, "
+                         f"or the arm runs into kN contacts); pass a smaller {name}")
 
 
 def paper_default(robot_name: str, name: str, value):

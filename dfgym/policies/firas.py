@@ -23,7 +23,7 @@ from dfgym.distances import capsules_distance
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.planar_scenarios import FIRAS_SDF_THRESHOLD
 from dfgym.policies.attractive import attractive
-from dfgym.policies.base import Policy, paper_default, spec_default
+from dfgym.policies.base import Policy, check_gain, paper_default, spec_default
 from dfgym.robots import ROBOTS
 
 
@@ -101,6 +101,7 @@ class FirasController(Policy):
                                                 (tuple(ROBOTS[robot.name].home),))
         self.sdf_threshold = positive("sdf_threshold", sdf_threshold)
         self.repulsion_gain = positive("repulsion_gain", self.paper_default("repulsion_gain", repulsion_gain))
+        check_gain(self.robot.name, self.name, "repulsion_gain", self.repulsion_gain)
 
     def _repulsion(self, kin: KinematicsResult, obs):
         return repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold, self.repulsion_gain)

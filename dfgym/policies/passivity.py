@@ -9,7 +9,7 @@ from dfgym._field_kernel import field_one
 from dfgym._jit import njit
 from dfgym.danger_field import _as_float_array
 from dfgym.gains import FieldGain
-from dfgym.policies.base import Policy, spec_default
+from dfgym.policies.base import Policy, check_gain, spec_default
 
 
 def _gain(name: str, value) -> float | FieldGain:
@@ -37,7 +37,8 @@ class PassivityController(Policy):
     would take |qd| past its minimum along D (overshoot): by min(1, max(0, -qd^T D) / (dt |D|^2)).
     Torque arms keep the continuous-time law (PyBullet integrates the full dynamics there;
     see the README's "Not done yet"). An eps below the robot spec's ``min_eps`` (the smallest
-    measured stable: planar 1e-3, IRB-140 0.1, Panda 2.0) is refused (ValueError naming eps).
+    measured stable: planar 1e-3, IRB-140 0.1, Panda 2.0) is refused (ValueError naming eps), and
+    so are alpha and beta above the spec's ``max_gains`` (:func:`~dfgym.policies.base.check_gain`).
     """
 
     name = "passivity"
@@ -48,6 +49,8 @@ class PassivityController(Policy):
         super().__init__(robot_model, danger_field_params, action_scale, control_mode, **gains)
         self.alpha = _gain("alpha", self.paper_default("alpha", alpha))
         self.beta = _gain("beta", self.paper_default("beta", beta))
+        for name in ("alpha", "beta"):
+            check_gain(self.robot.name, self.name, name, getattr(self, name))
         least = spec_default(self.robot.name, "min_eps")
         if least is not None and danger_field_params.eps < least:
             raise ValueError(f"eps = {danger_field_params.eps}: below {least}, the smallest eps at which the passivity "

@@ -66,6 +66,7 @@ SPEC = RobotSpec(
     eps=2.0,  # docs/measurements.md: the only eps of 0.5, 1, 2 at which the held torque law stays passive
     controller=dict(gamma=100.0, k_d=(5.0, 5.0, 5.0, 5.0, 0.5, 0.5, 0.125), k_p=0.5, k_o=0.02, zeta=0.1,
                     alpha=FieldGain(0.05), beta=FieldGain(0.05), influence_distance=0.5, repulsion_gain=1000.0,
-                    min_eps=2.0),
+                    min_eps=2.0,
+                    max_gains=dict(alpha=0.5, beta=50.0, alpha_per_field=0.05, beta_per_field=5.0, repulsion_gain=3000.0)),
     human_cell=HUMAN_CELL,
 )

@@ -57,7 +57,8 @@ SPEC = RobotSpec(
     eps=0.5,
     action_scale=(ACCELERATION_SCALE,) * 6,
     controller=dict(gamma=200.0, k_d=40.0, k_p=0.5, k_o=1.0, zeta=0.1, alpha=FieldGain(0.5), beta=FieldGain(0.5),
-                    influence_distance=0.4, repulsion_gain=100.0, min_eps=0.1),
+                    influence_distance=0.4, repulsion_gain=100.0, min_eps=0.1,
+                    max_gains=dict(alpha=50.0, beta=500.0, alpha_per_field=2.0, beta_per_field=50.0, repulsion_gain=400.0)),
     sensor_link="link6",
     human_cell=HUMAN_CELL,
     reach=1.0,  # the observation space since v0 (the model's bound, RobotModel.reach, is 1.18 m)

@@ -17,5 +17,6 @@ SPEC = RobotSpec(
     home=(0.0, 0.0),
     eps=DEFAULT_EPS,
     controller=dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=5.0, beta=5.0, sdf_threshold=FIRAS_SDF_THRESHOLD,
-                    repulsion_gain=1.0, min_eps=1e-3),
+                    repulsion_gain=1.0, min_eps=1e-3,
+                    max_gains=dict(alpha=100.0, beta=50.0, alpha_per_field=5.0, beta_per_field=50.0, repulsion_gain=1000.0)),
 )

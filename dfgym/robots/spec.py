@@ -23,7 +23,9 @@ class RobotSpec:
     joint (None: the URDF's effort limits). ``home``: a rest configuration inside the joint
     limits. ``controller``: the defaults of the policies' parameters (``gamma``, ``k_d``,
     ``k_p``, ``k_o``, ``zeta``, ``alpha``, ``beta``; the paper's where it gives them; may be
-    empty: then they must be passed). ``eps``: the default eps of eq 1-2 in this robot's envs.
+    empty: then they must be passed), and the stable ranges measured for it: ``min_eps`` and
+    ``max_gains`` (the largest ``alpha``, ``beta``, ``repulsion_gain``, and ``alpha_per_field``,
+    ``beta_per_field`` for FieldGain factors; :func:`dfgym.policies.base.check_gain`). ``eps``: the default eps of eq 1-2 in this robot's envs.
     ``sensor_link``: the first link of the wrist force/torque sensor's side (it and every link
     after it), or None. ``human_cell``: the layout of the human cell for this robot
     (:class:`HumanCellLayout`, below), or None if it has no human-cell envs.
