@@ -114,7 +114,8 @@ def write_card(out: Path, name: str | None = None) -> Path:
     evaluation = run.get("evaluation")
     if evaluation:
         seeds = evaluation["seeds"]
-        lines += [f"Held-out evaluation (`dfgym eval`'s metrics, seeds {seeds[0]}-{seeds[-1]}): success rate "
+        kwargs = "".join(f", {k}={v!r}" for k, v in (evaluation.get("env_kwargs") or {}).items())
+        lines += [f"Held-out evaluation (`dfgym eval`'s metrics, seeds {seeds[0]}-{seeds[-1]}{kwargs}): success rate "
                   f"{evaluation['success_rate']:.2f}, mean danger-field cost (integral of DF) "
                   f"{evaluation['danger_field_integral']:.1f}. It acts deterministically (the policy's mean "
                   "action), as `dfgym eval` does; the training episodes below act stochastically (SB3's exploration noise).", ""]

@@ -66,6 +66,9 @@ class Recipe:
     velocity_target: float | None = None
     """Agents act through :class:`dfgym.wrappers.VelocityTarget` with this fraction of the speed
     limits (None: on the env's action)."""
+    eval_env_kwargs: dict = field(default_factory=dict)
+    """``gym.make`` keyword arguments of the held-out evaluation (PlanarRandom-v1: the bank's
+    held-out scenarios, ``bank = "heldout"``); training uses the env's defaults."""
 
 
 def config_path(env_id: str) -> Path:
@@ -83,7 +86,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     An algorithm table's ``goal_offset = true`` gives its agents the goal offset of
     :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3. A top-level
     ``train_episode_steps`` shortens the training episodes (more goals per step of training);
-    ``velocity_target = f`` makes the agents' actions joint-velocity targets (f of the limits).
+    ``velocity_target = f`` makes the agents' actions joint-velocity targets (f of the limits);
+    an ``[eval_env_kwargs]`` table gives the held-out evaluation's env keyword arguments.
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -111,11 +115,15 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         velocity = config.get("velocity_target")
         if velocity is not None and not (isinstance(velocity, (int, float)) and 0 < velocity <= 1):
             raise ValueError(f"velocity_target must be in (0, 1], got {velocity!r}")
+        eval_env_kwargs = config.get("eval_env_kwargs", {})
+        if not isinstance(eval_env_kwargs, dict):
+            raise ValueError(f"eval_env_kwargs must be a table, got {eval_env_kwargs!r}")
         return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian,
-                      goal_offset, episode_steps, velocity)
+                      goal_offset, episode_steps, velocity, eval_env_kwargs)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
-                         f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
+                         f"train_episode_steps >= 1, velocity_target in (0, 1] and an eval_env_kwargs table if "
+                         f"given ({error})") from None
 
 
 def _read_config(path: Path) -> dict:
@@ -245,6 +253,7 @@ def train(
         "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
         "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset,
         "train_episode_steps": recipe.train_episode_steps, "velocity_target": recipe.velocity_target,
+        "eval_env_kwargs": recipe.eval_env_kwargs,
         "cost_coef": cost_coef,
         "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
         "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),
@@ -267,18 +276,21 @@ def _multiplier_args(lagrangian: dict) -> dict:
 
 
 def evaluate_run(out: Path, episodes: int, max_steps: int | None = None, jobs: int = 1, progress: bool = True) -> dict:
-    """Evaluate the agent in ``out`` on held-out seeds; write ``out/evaluation.json``; return its summary."""
+    """Evaluate the agent in ``out`` on held-out seeds (with its recipe's ``eval_env_kwargs``);
+    write ``out/evaluation.json``; return its summary."""
     from dfgym.evaluation import EpisodeTask, aggregate, run
     from dfgym.policy_specs import parse_policy
 
     spec = parse_policy(str(out))
+    env_kwargs = json.loads((out / "run.json").read_text()).get("eval_env_kwargs") or {}
     seeds = list(range(EVAL_SEED_BASE, EVAL_SEED_BASE + episodes))
-    results = run([EpisodeTask(spec.env_id, spec, s, max_steps) for s in seeds], jobs=min(jobs, episodes), progress=progress)
+    results = run([EpisodeTask(spec.env_id, spec, s, max_steps, env_kwargs=tuple(sorted(env_kwargs.items())))
+                   for s in seeds], jobs=min(jobs, episodes), progress=progress)
     summary = next(iter(aggregate(results).values()))
     record = {
-        "seeds": seeds, "max_steps": max_steps,
+        "seeds": seeds, "max_steps": max_steps, "env_kwargs": env_kwargs,
         "success_rate": summary["success"].mean, "danger_field_integral": summary["danger_field_integral"].mean,
         "episodes": [{"seed": r.seed, **r.metrics} for r in results],
     }
     (out / "evaluation.json").write_text(json.dumps(record, indent=2, allow_nan=True) + "\n")
-    return {k: record[k] for k in ("seeds", "max_steps", "success_rate", "danger_field_integral")}
+    return {k: record[k] for k in ("seeds", "max_steps", "env_kwargs", "success_rate", "danger_field_integral")}

@@ -296,6 +296,25 @@ def test_agent_holds_its_action_for_the_decision_period():
 SHIPPED = sorted(policy_specs.shipped_agents())
 
 
+def test_planar_random_agents_are_evaluated_on_held_out_scenarios(tmp_path):
+    """PlanarRandom-v1's recipe trains on the bank's "train" part and evaluates on its "heldout"
+    part: the recorded held-out episode is the one `dfgym eval --env-kwargs bank=heldout` runs,
+    not the training bank's (whose scenario at that seed differs)."""
+    env_id = "dfgym/PlanarRandom-v1"
+    assert load_recipe(env_id, "ppo").eval_env_kwargs == {"bank": "heldout"}
+    out = tmp_path / "run"
+    assert train_cli("--algo", "ppo", "--env", "PlanarRandom-v1", "--steps", "1024", "--out", str(out),
+                     "--eval-episodes", "1", "--eval-max-steps", "100") == 0
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    assert evaluation["env_kwargs"] == {"bank": "heldout"}
+    assert "seeds 10000-10000, bank='heldout'" in (out / "card.md").read_text()
+    spec = policy_specs.parse_policy(str(out))
+    recorded = evaluation["episodes"][0]["danger_field_integral"]
+    held_out, train = (run_episode(EpisodeTask(env_id, spec, 10_000, 100, env_kwargs=kwargs)).metrics["danger_field_integral"]
+                       for kwargs in ((("bank", "heldout"),), ()))
+    assert recorded == pytest.approx(held_out, rel=1e-12) and held_out != pytest.approx(train, rel=1e-3)
+
+
 def test_the_agents_the_issue_asks_for_are_shipped():
     assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140"}
 
