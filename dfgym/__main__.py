@@ -237,7 +237,8 @@ def _train(args: argparse.Namespace, parser: argparse.ArgumentParser, command: s
     print(f"trained {args.algo} on {env_id} for {args.steps} steps in {run['wall_time_s']} s; wrote {args.out}")
     if "evaluation" in run:
         e = run["evaluation"]
-        print(f"held-out seeds {e['seeds'][0]}..{e['seeds'][-1]}: success rate {e['success_rate']:.2f}, "
+        kwargs = "".join(f", {k}={v!r}" for k, v in (e.get("env_kwargs") or {}).items())
+        print(f"held-out seeds {e['seeds'][0]}..{e['seeds'][-1]}{kwargs}: success rate {e['success_rate']:.2f}, "
               f"mean danger-field cost {e['danger_field_integral']:.3g}")
     return 0
 

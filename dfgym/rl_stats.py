@@ -40,11 +40,13 @@ def score_matrix(runs: Sequence[Path], metric: str) -> np.ndarray:
     ValueError naming the run that has none, other seeds, or a NaN (e.g. a time to goal never reached)."""
     if metric not in METRIC_NAMES:
         raise ValueError(f"metric {metric!r}: one of {', '.join(METRIC_NAMES)}")
-    rows, seeds = [], None
+    rows, seeds, env_kwargs = [], None, None
     for run in runs:
         path = Path(run) / "evaluation.json"
         try:
-            episodes = json.loads(path.read_text())["episodes"]
+            evaluation = json.loads(path.read_text())
+            episodes = evaluation["episodes"]
+            run_kwargs = evaluation.get("env_kwargs") or {}
             run_seeds = [int(e["seed"]) for e in episodes]
             values = [float("nan") if e[metric] is None else float(e[metric]) for e in episodes]
         except (OSError, ValueError, KeyError, TypeError) as error:
@@ -52,9 +54,12 @@ def score_matrix(runs: Sequence[Path], metric: str) -> np.ndarray:
         if not episodes:
             raise ValueError(f"run {run}: its held-out evaluation ({path}) has no episodes")
         if seeds is None:
-            seeds = run_seeds
+            seeds, env_kwargs = run_seeds, run_kwargs
         elif run_seeds != seeds:
             raise ValueError(f"run {run}: evaluated on other seeds than {runs[0]}")
+        elif run_kwargs != env_kwargs:
+            raise ValueError(f"run {run}: evaluated with env kwargs {run_kwargs} but {runs[0]} with {env_kwargs} "
+                             f"(e.g. another scenario bank): not comparable")
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"run {run}: {metric} is not defined on every episode (choose another metric)")
         rows.append(values)

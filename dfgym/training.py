@@ -115,15 +115,21 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         velocity = config.get("velocity_target")
         if velocity is not None and not (isinstance(velocity, (int, float)) and 0 < velocity <= 1):
             raise ValueError(f"velocity_target must be in (0, 1], got {velocity!r}")
-        eval_env_kwargs = config.get("eval_env_kwargs", {})
-        if not isinstance(eval_env_kwargs, dict):
-            raise ValueError(f"eval_env_kwargs must be a table, got {eval_env_kwargs!r}")
-        return Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper, lagrangian,
-                      goal_offset, episode_steps, velocity, eval_env_kwargs)
+        recipe = Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper,
+                        lagrangian, goal_offset, episode_steps, velocity)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
-                         f"train_episode_steps >= 1, velocity_target in (0, 1] and an eval_env_kwargs table if "
-                         f"given ({error})") from None
+                         f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
+    eval_env_kwargs = config.get("eval_env_kwargs", {})
+    if eval_env_kwargs:
+        try:
+            if not isinstance(eval_env_kwargs, dict):
+                raise ValueError("must be a table")
+            json.dumps(eval_env_kwargs)  # recorded in run.json
+            gym.make(env_id, **eval_env_kwargs).close()
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"config {path}: eval_env_kwargs {eval_env_kwargs!r}: {error}") from None
+    return replace(recipe, eval_env_kwargs=eval_env_kwargs)
 
 
 def _read_config(path: Path) -> dict:

@@ -16,9 +16,12 @@
 Every run prints the smallest robot-obstacle (or robot-human) surface distance and the number
 of steps in collision (``pytest -s`` shows them), and asserts what was measured.
 
-Runtime: four full planar runs of 48 s simulated (about 10 s of wall time each on these
-machines), one 10 s run with external forces, the FIRAS descent, and two IRB-140 cycles of
-34-37 s simulated; each run is made once per module (fixtures) and shared by the tests.
+- Discrete time: the IRB-140's held eq 20 form at eps 0.1-1.0 on the cycle, the planar arm's
+  held torque at eps 0.1-1.0, and the planar spec's gain limits (passive at the limit, not
+  beyond it); the Panda's FrankaReach runs and its inequality (13).
+
+Runtime: the planar runs of 48 s simulated and the IRB-140 and Panda runs take seconds each;
+runs shared by several tests are made once per module (fixtures).
 """
 
 from __future__ import annotations
@@ -428,6 +431,26 @@ def test_franka_inequality_13_with_external_forces():
     assert rise > 100 * SLACK_ERROR  # not vacuous: the force pumps energy in
 
 
+def _passivity_record(env_id: str, steps: int | None, env_kwargs=None, **gains):
+    """The recorder's record of the passivity controller with ``gains`` from seed 0, for
+    ``steps`` steps or until the episode ends (None: the whole episode)."""
+    from dfgym.evaluation import storage_function
+    from dfgym.recorder import EpisodeRecorder
+
+    env = gym.make(env_id, **(env_kwargs or {}))
+    policy = PassivityController.from_env(env, **gains)
+    recorder = EpisodeRecorder(env, storage_function(env))
+    obs, info = env.reset(seed=0)
+    recorder.reset(obs, info)
+    done, k = False, 0
+    while not done and (steps is None or k < steps):
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        recorder.step(obs, info, 0.0)
+        done, k = terminated or truncated, k + 1
+    env.close()
+    return recorder.record()
+
+
 @pytest.mark.parametrize("eps", [0.1, 0.3, 0.5, 1.0])
 def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     """Section 6's cycle at eps 0.1-1.0 under the 4 ms discrete-time form (the steering term as a
@@ -435,21 +458,7 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     eq 10 rising only where the contact does work, inequality (13) nearly holding. Applied as one
     explicit step (the continuous-time law), eps 0.3 hits the table at 12.5 kN, V rising by 67 J
     in a step; eps 0.1 at 5.1 kN."""
-    from dfgym.evaluation import storage_function
-    from dfgym.recorder import EpisodeRecorder
-
-    env = gym.make("dfgym/IRB140Cycle-v1", eps=eps, human_script="walk_in_and_leave")
-    policy = PassivityController.from_env(env)
-    recorder = EpisodeRecorder(env, storage_function(env))
-    obs, info = env.reset(seed=0)
-    recorder.reset(obs, info)
-    done = False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        recorder.step(obs, info, 0.0)
-        done = terminated or truncated
-    env.close()
-    record = recorder.record()
+    record = _passivity_record("dfgym/IRB140Cycle-v1", None, {"eps": eps, "human_script": "walk_in_and_leave"})
     rise = np.diff(record.storage)
     rise[record.new_goal[1:]] = -np.inf  # V is per goal
     free = record.contact_force == 0.0
@@ -468,26 +477,6 @@ def test_cycle_held_steering_stays_passive_at_small_eps(eps):
     assert passivity_slack(record.storage, record.power, record.dt, record.new_goal) < 0.2  # 0.075-0.154 J
 
 
-def _passivity_record(env_id: str, steps: int, env_kwargs=None, **gains):
-    """The recorder's record of ``steps`` steps (or the episode) of the passivity controller
-    with ``gains`` from seed 0."""
-    from dfgym.evaluation import storage_function
-    from dfgym.recorder import EpisodeRecorder
-
-    env = gym.make(env_id, **(env_kwargs or {}))
-    policy = PassivityController.from_env(env, **gains)
-    recorder = EpisodeRecorder(env, storage_function(env))
-    obs, info = env.reset(seed=0)
-    recorder.reset(obs, info)
-    for _ in range(steps):
-        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        recorder.step(obs, info, 0.0)
-        if terminated or truncated:
-            break
-    env.close()
-    return recorder.record()
-
-
 @pytest.mark.parametrize("eps", [0.1, 0.3, 0.5, 1.0])
 def test_planar_held_torque_law_stays_passive(eps):
     """The planar arm's torque held over 4 ms (PyBullet integrating at 2 ms) keeps V of eq 10
@@ -500,23 +489,20 @@ def test_planar_held_torque_law_stays_passive(eps):
 
 
 @pytest.mark.parametrize("gain, inside, outside, env_id, steps", [
-    ("beta", 50.0, 100.0, "dfgym/PlanarMoving-v1", 1500),
+    ("beta", 50.0, 200.0, "dfgym/PlanarMoving-v1", 1500),
     ("alpha", 100.0, 200.0, "dfgym/PlanarRandom-v1", 3000),
 ])
-def test_planar_gain_limits_mark_where_passivity_ends(monkeypatch, gain, inside, outside, env_id, steps):
-    """The planar spec's max_gains (docs/measurements.md) sit where the held torque law stops
-    being passive: at the limit (13) holds to 1e-3 J; at twice it, allowed here by lifting the
-    limit, it fails by more than 0.04 J within the first 6-12 s (measured: beta 100 0.047 J,
-    alpha 200 4.6 J). With the spec's limits in place the outside value is refused by name."""
-    from dfgym.robots import ROBOTS
-
+def test_planar_gain_limits_mark_where_passivity_ends(gain, inside, outside, env_id, steps):
+    """The planar spec's max_gains (docs/measurements.md) hold the loop passive: at the limit
+    (13) holds to 1e-3 J; beyond it, allowed here by allow_unstable=True, (13) fails by more
+    than docs/measurements.md's 0.15 J tolerance within the first 6-12 s (measured: beta 200
+    0.76 J, alpha 200 4.6 J). Without allow_unstable the outside value is refused by name."""
     env = gym.make(env_id)
-    with pytest.raises(ValueError, match=rf"{gain} = {outside}: above {inside}, .* measured stable"):
+    with pytest.raises(ValueError, match=rf"{gain} = {outside}: above {inside}, .*allow_unstable=True"):
         PassivityController.from_env(env, **{gain: outside})
     env.close()
-    monkeypatch.setitem(ROBOTS["planar2dof"].controller, "max_gains", {})
-    slack = {value: passivity_slack((r := _passivity_record(env_id, steps, **{gain: value})).storage, r.power, r.dt)
-             for value in (inside, outside)}
+    slack = {value: passivity_slack((r := _passivity_record(env_id, steps, allow_unstable=True, **{gain: value})).storage,
+                                    r.power, r.dt) for value in (inside, outside)}
     print(f"{env_id} {gain}: slack of (13) {slack[inside]:.3g} J at {inside}, {slack[outside]:.3g} J at {outside}")
     assert slack[inside] < 1e-3
-    assert slack[outside] > 0.04
+    assert slack[outside] > 0.15

@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.envs.contract import EnvContract
-from dfgym.models import load_robot
+from dfgym.models import RobotModel, load_robot
 from dfgym.planar_scenarios import DEFAULT_EPS, NOMINAL_PLANAR
 from dfgym.policies import (
     POLICY_NAMES,
@@ -386,7 +386,7 @@ def test_firas_gain_and_threshold_from_an_influence_distance():
         FirasController.from_env(env, influence_distance=-0.3)
     with pytest.raises(ValueError, match="repulsion_gain"):
         FirasController.from_env(env, repulsion_gain=0.0)
-    with pytest.raises(ValueError, match=r"repulsion_gain = 2000.0: above 1000.0, .* on 'planar2dof' was measured stable"):
+    with pytest.raises(ValueError, match=r"repulsion_gain = 2000.0: above 1000.0, .* robot 'planar2dof' allows"):
         FirasController.from_env(env, repulsion_gain=2000.0)  # the planar spec's max_gains
 
 
@@ -437,11 +437,11 @@ def test_gains_above_their_measured_stable_range_are_refused():
     their own limits; the limits themselves pass."""
     panda = fake_env(load_robot("franka_panda"), "torque", eps=2.0, goal_size=7, control_dt=0.001)
     irb = fake_env(IRB, "acceleration", eps=0.5, goal_size=7)
-    with pytest.raises(ValueError, match=r"alpha = 5\.0: above 0\.5, .* on 'franka_panda'"):
+    with pytest.raises(ValueError, match=r"alpha = 5\.0: above 0\.5, .* robot 'franka_panda'"):
         PassivityController.from_env(panda, alpha=5.0)
     with pytest.raises(ValueError, match=r"alpha = FieldGain\(0\.1\): above 0\.05"):
         PassivityController.from_env(panda, alpha=FieldGain(0.1))
-    with pytest.raises(ValueError, match=r"alpha = FieldGain\(5\.0\): above 2\.0, .* on 'irb140'"):
+    with pytest.raises(ValueError, match=r"alpha = FieldGain\(5\.0\): above 2\.0, .* robot 'irb140'"):
         PassivityController.from_env(irb, alpha=FieldGain(5.0))
     with pytest.raises(ValueError, match=r"beta = 600\.0: above 500\.0"):
         PassivityController.from_env(irb, beta=600.0)
@@ -450,6 +450,14 @@ def test_gains_above_their_measured_stable_range_are_refused():
     PassivityController.from_env(panda, alpha=0.5, beta=FieldGain(5.0))
     PassivityController.from_env(irb, alpha=50.0, beta=FieldGain(50.0))
     FirasController.from_env(irb, repulsion_gain=400.0)
+    # studying the loop beyond them is an explicit choice; a robot whose spec gives none has none
+    assert PassivityController.from_env(panda, alpha=5.0, allow_unstable=True).alpha == 5.0
+    assert FirasController.from_env(irb, repulsion_gain=500.0, allow_unstable=True).repulsion_gain == 500.0
+    with pytest.raises(ValueError, match="allow_unstable must be true or false"):
+        PassivityController.from_env(panda, allow_unstable="yes")
+    toy = RobotModel("toy_arm", PLANAR.urdf_path, PLANAR.ee_frame)  # no spec of that name: no limits
+    gains = dict(gamma=10.0, k_d=10.0, k_p=1.0, k_o=1.0, zeta=1.0, alpha=1e4, beta=1e4)
+    assert PassivityController(toy, DangerFieldParams(eps=0.1), np.full(2, 50.0), "torque", **gains).alpha == 1e4
 
 
 def _point_segment(p, a, b) -> float:

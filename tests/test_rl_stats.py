@@ -14,11 +14,12 @@ pytest.importorskip("rliable")
 SEEDS = list(range(10000, 10020))
 
 
-def make_run(directory, success, cost, seeds=SEEDS):
+def make_run(directory, success, cost, seeds=SEEDS, env_kwargs=None):
     directory.mkdir(parents=True)
     episodes = [{"seed": s, "success": float(a), "danger_field_integral": float(c), "time_to_goal": None}
                 for s, a, c in zip(seeds, success, cost)]
-    (directory / "evaluation.json").write_text(json.dumps({"seeds": seeds, "episodes": episodes}))
+    record = {"seeds": seeds, "episodes": episodes} | ({} if env_kwargs is None else {"env_kwargs": env_kwargs})
+    (directory / "evaluation.json").write_text(json.dumps(record))
     return directory
 
 
@@ -86,7 +87,7 @@ def test_profile_of_identical_scores_spans_them():
 
 @pytest.mark.parametrize("problem, message", [
     ("seeds", "other seeds"), ("missing", "no readable held-out evaluation"), ("nan", "not defined on every episode"),
-    ("syntax", "--group"),
+    ("syntax", "--group"), ("bank", "not comparable"),
 ])
 def test_bad_groups_exit_2_with_one_line(groups, tmp_path, capsys, problem, message):
     runs = list(map(str, groups["ppo"]))
@@ -95,6 +96,8 @@ def test_bad_groups_exit_2_with_one_line(groups, tmp_path, capsys, problem, mess
         args[1] += "," + str(make_run(tmp_path / "other", [1] * 20, [1.0] * 20, seeds=list(range(20))))
     elif problem == "missing":
         args[1] += "," + str(tmp_path / "nowhere")
+    elif problem == "bank":  # the same seeds on the held-out scenarios: other episodes
+        args[1] += "," + str(make_run(tmp_path / "heldout", [1] * 20, [1.0] * 20, env_kwargs={"bank": "heldout"}))
     elif problem == "nan":
         args += ["--metric", "time_to_goal"]
     else:

@@ -195,6 +195,13 @@ def test_recipe_errors(tmp_path):
     bad.write_text('decision_period = 10\neval_episodes = 1\ngoal_offset = true\n[ppo]\n')
     with pytest.raises(ValueError, match="goal_offset belongs in an algorithm table"):
         load_recipe(PLANAR, "ppo", bad)
+    # the held-out evaluation's env kwargs are checked when the recipe is read, not after training
+    bad.write_text('decision_period = 10\neval_episodes = 1\n[ppo]\n[eval_env_kwargs]\nbnk = "heldout"\n')
+    with pytest.raises(ValueError, match=r"eval_env_kwargs \{'bnk': 'heldout'\}: .*bnk"):
+        load_recipe("dfgym/PlanarRandom-v1", "ppo", bad)
+    bad.write_text('decision_period = 10\neval_episodes = 1\neval_env_kwargs = 3\n[ppo]\n')
+    with pytest.raises(ValueError, match="eval_env_kwargs 3: must be a table"):
+        load_recipe(PLANAR, "ppo", bad)
 
 
 def test_goal_offset_is_a_recipe_key_not_an_sb3_argument():

@@ -52,16 +52,18 @@ def spec_default(robot_name: str, name: str):
 
 def check_gain(robot_name: str, policy: str, name: str, value) -> None:
     """Refuse gain ``name`` of ``policy`` above the largest the robot spec's ``max_gains``
-    gives for it (measured stable, docs/measurements.md): key ``name`` for a constant,
-    ``name + "_per_field"`` for a :class:`~dfgym.gains.FieldGain`'s factor (no key: no limit)."""
+    allows (key ``name`` for a constant, ``name + "_per_field"`` for a
+    :class:`~dfgym.gains.FieldGain`'s factor; no key: no limit). For the shipped robots the
+    limits are the largest values measured stable, or tried where none failed
+    (docs/measurements.md). The controllers skip it with ``allow_unstable=True``."""
     per_field = isinstance(value, FieldGain)
     limit = (spec_default(robot_name, "max_gains") or {}).get(f"{name}_per_field" if per_field else name)
     size = value.factor if per_field else value
     if limit is not None and size > limit:
         what = f"{name} = FieldGain({size})" if per_field else f"{name} = {size}"
-        raise ValueError(f"{what}: above {limit}, the largest at which the {policy} controller on {robot_name!r} was "
-                         f"measured stable (docs/measurements.md: above it, V of eq 10 rises and inequality (13) fails, "
-                         f"or the arm runs into kN contacts); pass a smaller {name}")
+        raise ValueError(f"{what}: above {limit}, the largest the spec of robot {robot_name!r} allows for the {policy} "
+                         f"controller (max_gains: measured stable or tried, docs/measurements.md); pass a smaller "
+                         f"{name}, or allow_unstable=True to study the loop outside that range")
 
 
 def paper_default(robot_name: str, name: str, value):

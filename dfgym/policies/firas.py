@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dfgym._checks import integer, positive
+from dfgym._checks import boolean, integer, positive
 from dfgym.danger_field import DangerFieldParams, danger_field, field_of
 from dfgym.distances import capsules_distance
 from dfgym.models import KinematicsResult, RobotModel
@@ -74,7 +74,8 @@ class FirasController(Policy):
     ``repulsion_gain`` is eta of eq 17; its threshold SDF_t is ``sdf_threshold`` or, from an
     ``influence_distance`` rho_0 (m), :func:`influence_threshold` at the robot's home
     configuration (give at most one; defaults: the robot spec's, the planar arm's section 4's
-    SDF_t = 5). :meth:`storage` adds U_rep.
+    SDF_t = 5). :meth:`storage` adds U_rep. An eta above the spec's ``max_gains`` is refused
+    (:func:`~dfgym.policies.base.check_gain`) unless ``allow_unstable=True``.
     """
 
     name = "firas"
@@ -82,7 +83,7 @@ class FirasController(Policy):
 
     def __init__(self, robot_model, danger_field_params, action_scale, control_mode, *,
                  sdf_threshold: float | None = None, influence_distance: float | None = None,
-                 repulsion_gain: float | None = None, **gains):
+                 repulsion_gain: float | None = None, allow_unstable: bool = False, **gains):
         super().__init__(robot_model, danger_field_params, action_scale, control_mode, **gains)
         if sdf_threshold is not None and influence_distance is not None:
             raise ValueError("give sdf_threshold or influence_distance, not both")
@@ -101,7 +102,8 @@ class FirasController(Policy):
                                                 (tuple(ROBOTS[robot.name].home),))
         self.sdf_threshold = positive("sdf_threshold", sdf_threshold)
         self.repulsion_gain = positive("repulsion_gain", self.paper_default("repulsion_gain", repulsion_gain))
-        check_gain(self.robot.name, self.name, "repulsion_gain", self.repulsion_gain)
+        if not boolean("allow_unstable", allow_unstable):
+            check_gain(self.robot.name, self.name, "repulsion_gain", self.repulsion_gain)
 
     def _repulsion(self, kin: KinematicsResult, obs):
         return repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold, self.repulsion_gain)

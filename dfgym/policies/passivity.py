@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dfgym._checks import non_negative
+from dfgym._checks import boolean, non_negative
 from dfgym._field_kernel import field_one
 from dfgym._jit import njit
 from dfgym.danger_field import _as_float_array
@@ -38,17 +38,21 @@ class PassivityController(Policy):
     Torque arms keep the continuous-time law (PyBullet integrates the full dynamics there;
     see the README's "Not done yet"). An eps below the robot spec's ``min_eps`` (the smallest
     measured stable: planar 1e-3, IRB-140 0.1, Panda 2.0) is refused (ValueError naming eps), and
-    so are alpha and beta above the spec's ``max_gains`` (:func:`~dfgym.policies.base.check_gain`).
+    so are alpha and beta above the spec's ``max_gains`` (:func:`~dfgym.policies.base.check_gain`);
+    ``allow_unstable=True`` skips both checks (to study the loop outside its stable range).
     """
 
     name = "passivity"
     uses_points = True
     uses_wrench = True
 
-    def __init__(self, robot_model, danger_field_params, action_scale, control_mode, *, alpha=None, beta=None, **gains):
+    def __init__(self, robot_model, danger_field_params, action_scale, control_mode, *, alpha=None, beta=None,
+                 allow_unstable: bool = False, **gains):
         super().__init__(robot_model, danger_field_params, action_scale, control_mode, **gains)
         self.alpha = _gain("alpha", self.paper_default("alpha", alpha))
         self.beta = _gain("beta", self.paper_default("beta", beta))
+        if boolean("allow_unstable", allow_unstable):
+            return
         for name in ("alpha", "beta"):
             check_gain(self.robot.name, self.name, name, getattr(self, name))
         least = spec_default(self.robot.name, "min_eps")

@@ -24,8 +24,7 @@ class RobotSpec:
     limits. ``controller``: the defaults of the policies' parameters (``gamma``, ``k_d``,
     ``k_p``, ``k_o``, ``zeta``, ``alpha``, ``beta``; the paper's where it gives them; may be
     empty: then they must be passed), and the stable ranges measured for it: ``min_eps`` and
-    ``max_gains`` (the largest ``alpha``, ``beta``, ``repulsion_gain``, and ``alpha_per_field``,
-    ``beta_per_field`` for FieldGain factors; :func:`dfgym.policies.base.check_gain`). ``eps``: the default eps of eq 1-2 in this robot's envs.
+    ``max_gains`` (largest gains, keys of ``MAX_GAIN_KEYS``; :func:`dfgym.policies.base.check_gain`). ``eps``: the default eps of eq 1-2 in this robot's envs.
     ``sensor_link``: the first link of the wrist force/torque sensor's side (it and every link
     after it), or None. ``human_cell``: the layout of the human cell for this robot
     (:class:`HumanCellLayout`, below), or None if it has no human-cell envs.
@@ -61,11 +60,35 @@ class RobotSpec:
             raise ValueError(f"{self.name}: an acceleration-controlled robot needs action_scale (rad/s^2 of a "
                              "unit action) and sensor_link (eq 20's wrist wrench)")
         object.__setattr__(self, "controller", dict(self.controller))
+        _check_max_gains(self.name, self.controller)
 
     @property
     def control_dt(self) -> float:
         """The control period (s): one env step."""
         return self.physics_dt * self.substeps
+
+
+MAX_GAIN_KEYS = ("alpha", "beta", "alpha_per_field", "beta_per_field", "repulsion_gain")
+"""The gains a spec's ``controller["max_gains"]`` may bound (``*_per_field``: FieldGain factors)."""
+
+
+def _check_max_gains(robot: str, controller: dict) -> None:
+    """ValueError unless ``max_gains`` (if given) maps keys of MAX_GAIN_KEYS to positive numbers
+    that the controller defaults stay within."""
+    limits = controller.get("max_gains")
+    if limits is None:
+        return
+    if not isinstance(limits, Mapping) or not set(limits) <= set(MAX_GAIN_KEYS):
+        raise ValueError(f"{robot}: max_gains must be a dict with keys among {', '.join(MAX_GAIN_KEYS)}, got {limits!r}")
+    for key, limit in limits.items():
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0.0:
+            raise ValueError(f"{robot}: max_gains[{key!r}] must be a positive number, got {limit!r}")
+    for name in ("alpha", "beta", "repulsion_gain"):
+        default = controller.get(name)
+        factor = getattr(default, "factor", None)  # a FieldGain's
+        key, size = (f"{name}_per_field", factor) if factor is not None else (name, default)
+        if isinstance(size, (int, float)) and key in limits and size > limits[key]:
+            raise ValueError(f"{robot}: the default {name} ({default}) is above max_gains[{key!r}] = {limits[key]}")
 
 
 @dataclass(frozen=True)
