@@ -104,6 +104,9 @@ def write_card(out: Path, name: str | None = None) -> Path:
         *([f"| action | joint-velocity targets, a unit action {run['velocity_target']:g} of the speed limits, reached by a "
            "proportional loop in 40 ms (`dfgym.wrappers.VelocityTarget`, in training and evaluation) |"]
           if run.get("velocity_target") else []),
+        *([f"| reward shaping (training) | potential-based, Phi = -{run['precision_shaping']['scale']:g} log(1 + e / "
+           f"{run['precision_shaping']['tolerance']:g} m), e the pose error (`dfgym.wrappers.PrecisionShaping`) |"]
+          if run.get("precision_shaping") else []),
         f"| seed | {run['seed']} |",
         f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",
         f"| wall time | {run['wall_time_s'] / 60:.1f} min (a 2-core CPU machine) |",

@@ -40,7 +40,7 @@ from tqdm import tqdm
 from dfgym._checks import boolean, integer, non_negative
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
-from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, VelocityTarget
+from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping, VelocityTarget
 
 ALGOS = ("ppo", "sac", "ppo-lag")
 """Algorithms of ``dfgym train --algo``."""
@@ -66,6 +66,8 @@ class Recipe:
     velocity_target: float | None = None
     """Agents act through :class:`dfgym.wrappers.VelocityTarget` with this fraction of the speed
     limits (None: on the env's action)."""
+    precision_shaping: dict | None = None
+    """``scale`` and ``tolerance`` of :class:`dfgym.wrappers.PrecisionShaping` in training (None: none)."""
     eval_env_kwargs: dict = field(default_factory=dict)
     """``gym.make`` keyword arguments of the held-out evaluation (PlanarRandom-v1: the bank's
     held-out scenarios, ``bank = "heldout"``); training uses the env's defaults."""
@@ -87,7 +89,9 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3. A top-level
     ``train_episode_steps`` shortens the training episodes (more goals per step of training);
     ``velocity_target = f`` makes the agents' actions joint-velocity targets (f of the limits);
-    an ``[eval_env_kwargs]`` table gives the held-out evaluation's env keyword arguments.
+    an ``[eval_env_kwargs]`` table gives the held-out evaluation's env keyword arguments; a
+    ``[precision_shaping]`` table (``scale``, ``tolerance``) adds potential-based shaping in
+    training (:class:`dfgym.wrappers.PrecisionShaping`, with the algorithm's ``gamma``).
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -120,6 +124,13 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
                          f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
+    shaping = config.get("precision_shaping")
+    if shaping is not None:
+        if not (isinstance(shaping, dict) and set(shaping) == {"scale", "tolerance"}
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in shaping.values())):
+            raise ValueError(f"config {path}: precision_shaping must be a table of positive scale and tolerance, "
+                             f"got {shaping!r}")
+        recipe = replace(recipe, precision_shaping={k: float(v) for k, v in shaping.items()})
     eval_env_kwargs = config.get("eval_env_kwargs", {})
     if eval_env_kwargs:
         try:
@@ -148,12 +159,17 @@ def _read_config(path: Path) -> dict:
 
 
 def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, goal_offset: bool = False,
-                   velocity_target: float | None = None, **env_kwargs) -> gym.Env:
-    """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor."""
+                   velocity_target: float | None = None, shaping: dict | None = None, gamma: float = 0.99,
+                   **env_kwargs) -> gym.Env:
+    """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor;
+    ``shaping``: PrecisionShaping's scale and tolerance, with discount ``gamma``."""
     env = gym.make(env_id, **env_kwargs)
     if velocity_target is not None:
         env = VelocityTarget(env, velocity_target)
-    return AgentObservation(CostPenalty(DecisionPeriod(env, decision_period), cost_coef), goal_offset)
+    env = DecisionPeriod(env, decision_period)
+    if shaping is not None:
+        env = PrecisionShaping(env, shaping["scale"], shaping["tolerance"], gamma)
+    return AgentObservation(CostPenalty(env, cost_coef), goal_offset)
 
 
 class ProgressBar(BaseCallback):
@@ -221,7 +237,8 @@ def train(
     limit = {} if recipe.train_episode_steps is None else {"max_episode_steps": recipe.train_episode_steps}
     vec_env = make_vec_env(
         functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset,
-                          recipe.velocity_target, **limit),
+                          recipe.velocity_target, recipe.precision_shaping, recipe.hyperparameters.get("gamma", 0.99),
+                          **limit),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -259,7 +276,7 @@ def train(
         "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
         "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset,
         "train_episode_steps": recipe.train_episode_steps, "velocity_target": recipe.velocity_target,
-        "eval_env_kwargs": recipe.eval_env_kwargs,
+        "precision_shaping": recipe.precision_shaping, "eval_env_kwargs": recipe.eval_env_kwargs,
         "cost_coef": cost_coef,
         "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
         "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),

@@ -2,16 +2,20 @@
 
 The stack that ``dfgym train`` builds around an env is ``DecisionPeriod`` (the agent acts every
 ``period`` control steps), ``CostPenalty`` (reward minus a coefficient times the danger-field
-cost), then ``AgentObservation`` (the Dict observation as one scaled vector).
+cost), then ``AgentObservation`` (the Dict observation as one scaled vector); a recipe may add
+``VelocityTarget`` (joint-velocity actions) inside and ``PrecisionShaping`` (potential-based
+shaping) at the decision level.
 """
 
 from __future__ import annotations
+
+import math
 
 import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
-from dfgym._checks import boolean, integer, non_negative
+from dfgym._checks import boolean, integer, non_negative, positive
 
 
 class SafetyStep(gym.Wrapper):
@@ -127,6 +131,43 @@ class CostPenalty(gym.Wrapper):
         if terminated or truncated:
             info["episode_cost"] = self._episode_cost
         return obs, reward - self.cost_coef * info["cost"], terminated, truncated, info
+
+
+class PrecisionShaping(gym.Wrapper):
+    """Potential-based reward shaping (Ng, Harada and Russell, 1999) that pays precision near
+    the goal: reward + gamma Phi(s') - Phi(s) with Phi = -scale log(1 + e / tolerance), e the
+    task's progress error (pose tasks: position + ``ORIENTATION_WEIGHT`` x angle). The dense
+    reward pays 10 per metre everywhere; Phi pays scale / (tolerance + e) per metre, most
+    where the last centimetres decide success. Shaping of this form leaves the task's optimal
+    policies unchanged; Phi is 0 after termination. Apply it where the agent decides (outside
+    :class:`DecisionPeriod`), with the agent's discount ``gamma``.
+    """
+
+    def __init__(self, env: gym.Env, scale: float, tolerance: float, gamma: float) -> None:
+        super().__init__(env)
+        self.scale, self.tolerance = positive("scale", scale), positive("tolerance", tolerance)
+        self.gamma = float(gamma)
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
+        self._potential = 0.0
+
+    def _phi(self, obs) -> float:
+        base = self.env.unwrapped
+        error = base.task.status(base.robot_model.kinematics(obs["q"]), obs["qd"])[1]
+        return -self.scale * math.log1p(error / self.tolerance)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._potential = self._phi(obs)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        potential = 0.0 if terminated else self._phi(obs)
+        shaping = self.gamma * potential - self._potential
+        self._potential = potential
+        info["shaping"] = shaping
+        return obs, reward + shaping, terminated, truncated, info
 
 
 class AgentObservation(gym.ObservationWrapper):

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -14,7 +15,7 @@ from dfgym.__main__ import main
 from dfgym.evaluation import EpisodeTask, run_episode
 from dfgym.lagrangian import DualAscent
 from dfgym.training import ALGOS, load_recipe
-from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod
+from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping
 
 PLANAR = "dfgym/PlanarReach-v1"
 
@@ -320,6 +321,35 @@ def test_planar_random_agents_are_evaluated_on_held_out_scenarios(tmp_path):
     held_out, train = (run_episode(EpisodeTask(env_id, spec, 10_000, 100, env_kwargs=kwargs)).metrics["danger_field_integral"]
                        for kwargs in ((("bank", "heldout"),), ()))
     assert recorded == pytest.approx(held_out, rel=1e-12) and held_out != pytest.approx(train, rel=1e-3)
+
+
+def test_precision_shaping_is_potential_based_on_the_task_error():
+    """Each decision's shaping is gamma Phi(e') - Phi(e) with Phi = -scale log(1 + e / tol), e
+    the env's own task error (the planar point task's progress error), Phi = 0 after the end;
+    with gamma = 1 the episode's shaping telescopes to Phi(end) - Phi(start)."""
+    phi = lambda e: -2.0 * math.log1p(e / 0.02)  # noqa: E731
+    for gamma in (0.9, 1.0):
+        env = PrecisionShaping(DecisionPeriod(gym.make(PLANAR), 10), 2.0, 0.02, gamma)
+        _, info = env.reset(seed=3)
+        rng, previous, total = np.random.default_rng(0), phi(info["task_error"]), 0.0
+        plain = DecisionPeriod(gym.make(PLANAR), 10)
+        plain.reset(seed=3)
+        for _ in range(40):
+            action = rng.uniform(-1.0, 1.0, 2)
+            _, reward, terminated, truncated, info = env.step(action)
+            _, plain_reward, *_ = plain.step(action)
+            now = 0.0 if terminated else phi(info["task_error"])
+            assert info["shaping"] == pytest.approx(gamma * now - previous, rel=1e-12, abs=1e-12)
+            assert reward == pytest.approx(plain_reward + info["shaping"], rel=1e-12, abs=1e-12)
+            total, previous = total + info["shaping"], now
+        if gamma == 1.0:
+            _, start = env.reset(seed=3)
+            assert total == pytest.approx(now - phi(start["task_error"]), rel=1e-9)
+        env.close()
+        plain.close()
+    assert load_recipe("dfgym/IRB140Reach-v1", "sac").precision_shaping == {"scale": 1.0, "tolerance": 0.01}
+    with pytest.raises(ValueError, match="tolerance"):
+        PrecisionShaping(gym.make(PLANAR), 1.0, 0.0, 0.99)
 
 
 def test_the_agents_the_issue_asks_for_are_shipped():
