@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +83,29 @@ def _plot(out: Path, episodes: dict[str, np.ndarray], total_steps: int, title: s
     return path
 
 
+SAFETY_COLUMNS = (("min_distance", "closest approach (m)", "min"), ("sdf_per_metre", "SDF per metre", "mean"),
+                  ("peak_ddf", "peak DDF", "max"), ("near_speed", "speed near the human or obstacles (m/s)", "max"),
+                  ("collision_steps", "contact steps", "sum"), ("peak_force_human", "peak force on the human (N)", "max"),
+                  ("peak_force_environment", "peak force on the environment (N)", "max"))
+"""The speed-independent safety metrics a card reports next to the cost: (metric, label, how
+the held-out episodes are summarised)."""
+
+
+def _safety_lines(out: Path) -> list[str]:
+    """The held-out episodes' safety metrics (SAFETY_COLUMNS) as a table, from ``evaluation.json``."""
+    path = out / "evaluation.json"
+    if not path.is_file():
+        return []
+    episodes = json.loads(path.read_text())["episodes"]
+    how = {"min": min, "max": max, "sum": sum, "mean": lambda v: sum(v) / len(v)}
+    rows = []
+    for key, label, summary in SAFETY_COLUMNS:
+        values = [float(e[key]) for e in episodes if e.get(key) is not None and math.isfinite(float(e[key]))]
+        if values:
+            rows.append(f"| {label} | {summary} | {how[summary](values):.4g} |")
+    return ["| safety, held-out episodes | over episodes | value |", "|---|---|---:|", *rows, ""] if rows else []
+
+
 def write_card(out: Path, name: str | None = None) -> Path:
     """Write ``learning_curve.png`` and ``card.md`` for the run in ``out``; return the card's path.
 
@@ -122,6 +146,7 @@ def write_card(out: Path, name: str | None = None) -> Path:
                   f"{evaluation['success_rate']:.2f}, mean danger-field cost (integral of DF) "
                   f"{evaluation['danger_field_integral']:.1f}. It acts deterministically (the policy's mean "
                   "action), as `dfgym eval` does; the training episodes below act stochastically (SB3's exploration noise).", ""]
+        lines += _safety_lines(out)
     lines += ["## Learning curve", "", "![learning curve](learning_curve.png)", "", *_curve_table(episodes, run["steps"]), "",
               "Load it with `dfgym eval --policy " + name + "` (SB3 files are pickles: load only files you trust).", ""]
     if len(episodes["steps"]):

@@ -315,7 +315,12 @@ def test_planar_random_agents_are_evaluated_on_held_out_scenarios(tmp_path):
                      "--eval-episodes", "1", "--eval-max-steps", "100") == 0
     evaluation = json.loads((out / "evaluation.json").read_text())
     assert evaluation["env_kwargs"] == {"bank": "heldout"}
-    assert "seeds 10000-10000, bank='heldout'" in (out / "card.md").read_text()
+    card = (out / "card.md").read_text()
+    assert "seeds 10000-10000, bank='heldout'" in card
+    # the speed-independent safety metrics next to the cost, from the held-out episode itself
+    episode = evaluation["episodes"][0]
+    assert f"| closest approach (m) | min | {episode['min_distance']:.4g} |" in card
+    assert f"| contact steps | sum | {episode['collision_steps']:.4g} |" in card
     spec = policy_specs.parse_policy(str(out))
     recorded = evaluation["episodes"][0]["danger_field_integral"]
     held_out, train = (run_episode(EpisodeTask(env_id, spec, 10_000, 100, env_kwargs=kwargs)).metrics["danger_field_integral"]
@@ -353,7 +358,7 @@ def test_precision_shaping_is_potential_based_on_the_task_error():
 
 
 def test_the_agents_the_issue_asks_for_are_shipped():
-    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140"}
+    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140", "sac-irb140"}
 
 
 def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
