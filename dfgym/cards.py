@@ -83,12 +83,14 @@ def _plot(out: Path, episodes: dict[str, np.ndarray], total_steps: int, title: s
     return path
 
 
-SAFETY_COLUMNS = (("min_distance", "closest approach (m)", "min"), ("sdf_per_metre", "SDF per metre", "mean"),
-                  ("peak_ddf", "peak DDF", "max"), ("near_speed", "speed near the human or obstacles (m/s)", "max"),
-                  ("collision_steps", "contact steps", "sum"), ("peak_force_human", "peak force on the human (N)", "max"),
-                  ("peak_force_environment", "peak force on the environment (N)", "max"))
-"""The speed-independent safety metrics a card reports next to the cost: (metric, label, how
-the held-out episodes are summarised)."""
+SAFETY_COLUMNS = (("min_distance", "closest approach to the human (human cell) or a post (planar) (m)", "min"),
+                  ("sdf_per_metre", "SDF per metre of end-effector path", "mean"), ("peak_ddf", "peak DDF", "max"),
+                  ("near_speed", "speed of a robot point within 0.15 m of the human or a post (m/s)", "max"),
+                  ("collision_steps", "contact steps (anything but the robot itself)", "sum"),
+                  ("peak_force_human", "peak force on the human (N)", "max"),
+                  ("peak_force_environment", "peak force on the environment: table, pedestal, posts (N)", "max"))
+"""The safety metrics that are not a time integral, which a card reports next to the cost:
+(metric, label, how the held-out episodes are summarised)."""
 
 
 def _safety_lines(out: Path) -> list[str]:
@@ -128,8 +130,9 @@ def write_card(out: Path, name: str | None = None) -> Path:
         *([f"| action | joint-velocity targets, a unit action {run['velocity_target']:g} of the speed limits, reached by a "
            "proportional loop in 40 ms (`dfgym.wrappers.VelocityTarget`, in training and evaluation) |"]
           if run.get("velocity_target") else []),
-        *([f"| reward shaping (training) | potential-based, Phi = -{run['precision_shaping']['scale']:g} log(1 + e / "
-           f"{run['precision_shaping']['tolerance']:g} m), e the pose error (`dfgym.wrappers.PrecisionShaping`) |"]
+        *([f"| reward shaping (training) | potential-based, Phi = -{run['precision_shaping']['scale']:g} x log(1 + e / "
+           f"{run['precision_shaping']['tolerance']:g} m), e the task's progress error (`dfgym.wrappers.PrecisionShaping`); "
+           "the returns below include it |"]
           if run.get("precision_shaping") else []),
         f"| seed | {run['seed']} |",
         f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",

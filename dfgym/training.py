@@ -5,7 +5,7 @@ with lambda raised by dual ascent on the episode cost (:mod:`dfgym.lagrangian`).
 wrapped as :mod:`dfgym.wrappers` says: ``DecisionPeriod`` (the agent acts every
 ``decision_period`` control steps), ``CostPenalty`` (``--cost-coef``, or lambda), then
 ``AgentObservation``, and SB3's ``Monitor`` (a recipe's ``velocity_target``: ``VelocityTarget``
-inside them all). ``--steps`` counts the agent's decisions.
+inside them all; its ``[precision_shaping]``: ``PrecisionShaping`` around ``CostPenalty``). ``--steps`` counts the agent's decisions.
 
 Hyperparameters live in ``baselines/configs/<env name>.toml`` (installed with the package), one
 table per algorithm. A run writes to ``--out``: ``model.zip``; ``run.json`` (the command, recipe,
@@ -19,9 +19,11 @@ TensorBoard event files in DIR (``pip install 'dfgym[tensorboard]'``; ``tensorbo
 
 from __future__ import annotations
 
+import copy
 import functools
 import importlib.util
 import json
+import math
 import time
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -37,7 +39,7 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
-from dfgym._checks import boolean, integer, non_negative
+from dfgym._checks import boolean, integer, non_negative, positive
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping, VelocityTarget
@@ -126,11 +128,15 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
                          f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
     shaping = config.get("precision_shaping")
     if shaping is not None:
-        if not (isinstance(shaping, dict) and set(shaping) == {"scale", "tolerance"}
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in shaping.values())):
-            raise ValueError(f"config {path}: precision_shaping must be a table of positive scale and tolerance, "
-                             f"got {shaping!r}")
-        recipe = replace(recipe, precision_shaping={k: float(v) for k, v in shaping.items()})
+        try:
+            if not (isinstance(shaping, dict) and set(shaping) == {"scale", "tolerance"}):
+                raise ValueError(f"must be a table of scale and tolerance, got {shaping!r}")
+            shaping = {k: positive(f"precision_shaping.{k}", v) for k, v in shaping.items()}
+            if not all(math.isfinite(v) for v in shaping.values()):
+                raise ValueError(f"scale and tolerance must be finite, got {shaping!r}")
+        except ValueError as error:
+            raise ValueError(f"config {path}: precision_shaping: {error}") from None
+        recipe = replace(recipe, precision_shaping=shaping)
     eval_env_kwargs = config.get("eval_env_kwargs", {})
     if eval_env_kwargs:
         try:
@@ -166,10 +172,10 @@ def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, go
     env = gym.make(env_id, **env_kwargs)
     if velocity_target is not None:
         env = VelocityTarget(env, velocity_target)
-    env = DecisionPeriod(env, decision_period)
-    if shaping is not None:
+    env = CostPenalty(DecisionPeriod(env, decision_period), cost_coef)
+    if shaping is not None:  # outside CostPenalty: info["task_reward"] stays the env's reward
         env = PrecisionShaping(env, shaping["scale"], shaping["tolerance"], gamma)
-    return AgentObservation(CostPenalty(env, cost_coef), goal_offset)
+    return AgentObservation(env, goal_offset)
 
 
 class ProgressBar(BaseCallback):
@@ -247,7 +253,8 @@ def train(
     try:
         cls = stable_baselines3.SAC if algo == "sac" else stable_baselines3.PPO
         try:
-            model = cls("MlpPolicy", vec_env, seed=seed, device="cpu", verbose=0, **recipe.hyperparameters)
+            # a copy: SB3 writes into policy_kwargs (use_sde), which would change the recorded recipe
+            model = cls("MlpPolicy", vec_env, seed=seed, device="cpu", verbose=0, **copy.deepcopy(recipe.hyperparameters))
         except TypeError as error:
             raise ValueError(f"config of {env_id} [{algo}]: {error}") from None
         formats = [make_output_format("csv", str(out))]

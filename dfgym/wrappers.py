@@ -139,8 +139,10 @@ class PrecisionShaping(gym.Wrapper):
     task's progress error (pose tasks: position + ``ORIENTATION_WEIGHT`` x angle). The dense
     reward pays 10 per metre everywhere; Phi pays scale / (tolerance + e) per metre, most
     where the last centimetres decide success. Shaping of this form leaves the task's optimal
-    policies unchanged; Phi is 0 after termination. Apply it where the agent decides (outside
-    :class:`DecisionPeriod`), with the agent's discount ``gamma``.
+    policies unchanged; Phi is 0 after termination, kept at truncation (SB3 bootstraps there).
+    Apply it where the agent decides (outside :class:`DecisionPeriod`), with the agent's
+    discount ``gamma``. On a cycle task Phi jumps at each new goal (still potential-based: the
+    goal is observed). Training returns then include the shaping.
     """
 
     def __init__(self, env: gym.Env, scale: float, tolerance: float, gamma: float) -> None:

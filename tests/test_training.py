@@ -317,15 +317,28 @@ def test_planar_random_agents_are_evaluated_on_held_out_scenarios(tmp_path):
     assert evaluation["env_kwargs"] == {"bank": "heldout"}
     card = (out / "card.md").read_text()
     assert "seeds 10000-10000, bank='heldout'" in card
-    # the speed-independent safety metrics next to the cost, from the held-out episode itself
+    # the safety metrics that are not time integrals next to the cost, from the held-out episode
     episode = evaluation["episodes"][0]
-    assert f"| closest approach (m) | min | {episode['min_distance']:.4g} |" in card
-    assert f"| contact steps | sum | {episode['collision_steps']:.4g} |" in card
+    assert f"| min | {episode['min_distance']:.4g} |" in card
+    assert f"| contact steps (anything but the robot itself) | sum | {episode['collision_steps']:.4g} |" in card
     spec = policy_specs.parse_policy(str(out))
     recorded = evaluation["episodes"][0]["danger_field_integral"]
     held_out, train = (run_episode(EpisodeTask(env_id, spec, 10_000, 100, env_kwargs=kwargs)).metrics["danger_field_integral"]
                        for kwargs in ((("bank", "heldout"),), ()))
     assert recorded == pytest.approx(held_out, rel=1e-12) and held_out != pytest.approx(train, rel=1e-3)
+
+
+def test_card_safety_table_summarises_the_held_out_episodes(tmp_path):
+    """min / mean / max / sum over the episodes; NaN and missing entries left out, a metric
+    that no episode defines has no row."""
+    from dfgym.cards import _safety_lines
+
+    episodes = [{"min_distance": 0.3, "sdf_per_metre": 10.0, "peak_ddf": 2.0, "collision_steps": 4.0, "peak_force_human": None},
+                {"min_distance": 0.1, "sdf_per_metre": 30.0, "peak_ddf": float("nan"), "collision_steps": 1.0}]
+    (tmp_path / "evaluation.json").write_text(json.dumps({"episodes": episodes}))
+    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ")[2].rstrip(" |") for line in _safety_lines(tmp_path)[2:-1]}
+    assert rows == {"closest approach to the human (human cell) or a post (planar) (m)": "0.1",
+                    "SDF per metre of end-effector path": "20", "peak DDF": "2", "contact steps (anything but the robot itself)": "5"}
 
 
 def test_precision_shaping_is_potential_based_on_the_task_error():
@@ -355,6 +368,53 @@ def test_precision_shaping_is_potential_based_on_the_task_error():
     assert load_recipe("dfgym/IRB140Reach-v1", "sac").precision_shaping == {"scale": 1.0, "tolerance": 0.01}
     with pytest.raises(ValueError, match="tolerance"):
         PrecisionShaping(gym.make(PLANAR), 1.0, 0.0, 0.99)
+
+
+class _EndsAt(gym.Wrapper):
+    """Terminates (or truncates) the episode at decision ``at``."""
+
+    def __init__(self, env, at: int, truncate: bool):
+        super().__init__(env)
+        self.at, self.truncate, self.k = at, truncate, 0
+
+    def reset(self, **kwargs):
+        self.k = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.k += 1
+        end = self.k == self.at
+        return obs, reward, terminated or (end and not self.truncate), truncated or (end and self.truncate), info
+
+
+@pytest.mark.parametrize("truncate", [False, True])
+def test_precision_shaping_at_the_end_of_an_episode_and_on_pose_goals(truncate):
+    """At termination Phi(s') = 0 (the shaping is -Phi(s)); at truncation Phi(s') is kept (SB3
+    bootstraps there). On a pose task e is the progress error, position + 0.2 m/rad x angle,
+    not the position error alone."""
+    from dfgym.tasks.reach_pose import ORIENTATION_WEIGHT, _pose_error
+
+    irb = "dfgym/IRB140Reach-v1"
+    env = PrecisionShaping(_EndsAt(DecisionPeriod(gym.make(irb), 10), 3, truncate), 1.0, 0.01, 0.99)
+    obs, _ = env.reset(seed=10_000)
+    base = env.unwrapped
+
+    def phi(o):
+        kin = base.robot_model.kinematics(o["q"])
+        position, angle = _pose_error(kin.ee_position, kin.ee_rotation, o["goal"])
+        assert angle > 0.01  # the orientation part counts here
+        return -math.log1p((position + ORIENTATION_WEIGHT * angle) / 0.01)
+
+    previous = phi(obs)
+    for _ in range(3):
+        obs, _, terminated, truncated, info = env.step(np.zeros(6))
+        now = phi(obs)
+        expected = -previous if terminated else 0.99 * now - previous
+        assert info["shaping"] == pytest.approx(expected, rel=1e-12)
+        previous = now
+    assert (terminated, truncated) == (not truncate, truncate)
+    env.close()
 
 
 def test_the_agents_the_issue_asks_for_are_shipped():
