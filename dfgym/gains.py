@@ -16,3 +16,9 @@ class FieldGain:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "factor", non_negative("FieldGain factor", self.factor))
+
+
+def limit_key(name: str, value) -> tuple[str, object]:
+    """The ``max_gains`` key that bounds gain ``name`` set to ``value`` (``name + "_per_field"``
+    for a FieldGain) and the size compared with it (the factor, or ``value`` itself)."""
+    return (f"{name}_per_field", value.factor) if isinstance(value, FieldGain) else (name, value)

@@ -20,7 +20,7 @@ import numpy as np
 
 from dfgym._checks import positive
 from dfgym.danger_field import DangerFieldParams
-from dfgym.gains import FieldGain
+from dfgym.gains import FieldGain, limit_key
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive
 from dfgym.robots import CONTROL_MODES, ROBOTS
@@ -56,11 +56,10 @@ def check_gain(robot_name: str, policy: str, name: str, value) -> None:
     :class:`~dfgym.gains.FieldGain`'s factor; no key: no limit). For the shipped robots the
     limits are the largest values measured stable, or tried where none failed
     (docs/measurements.md). The controllers skip it with ``allow_unstable=True``."""
-    per_field = isinstance(value, FieldGain)
-    limit = (spec_default(robot_name, "max_gains") or {}).get(f"{name}_per_field" if per_field else name)
-    size = value.factor if per_field else value
+    key, size = limit_key(name, value)
+    limit = (spec_default(robot_name, "max_gains") or {}).get(key)
     if limit is not None and size > limit:
-        what = f"{name} = FieldGain({size})" if per_field else f"{name} = {size}"
+        what = f"{name} = FieldGain({size})" if isinstance(value, FieldGain) else f"{name} = {size}"
         raise ValueError(f"{what}: above {limit}, the largest the spec of robot {robot_name!r} allows for the {policy} "
                          f"controller (max_gains: measured stable or tried, docs/measurements.md); pass a smaller "
                          f"{name}, or allow_unstable=True to study the loop outside that range")

@@ -6,6 +6,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from dfgym.gains import limit_key
+
 CONTROL_MODES = ("torque", "acceleration")
 
 
@@ -85,8 +87,7 @@ def _check_max_gains(robot: str, controller: dict) -> None:
             raise ValueError(f"{robot}: max_gains[{key!r}] must be a positive number, got {limit!r}")
     for name in ("alpha", "beta", "repulsion_gain"):
         default = controller.get(name)
-        factor = getattr(default, "factor", None)  # a FieldGain's
-        key, size = (f"{name}_per_field", factor) if factor is not None else (name, default)
+        key, size = limit_key(name, default)
         if isinstance(size, (int, float)) and key in limits and size > limits[key]:
             raise ValueError(f"{robot}: the default {name} ({default}) is above max_gains[{key!r}] = {limits[key]}")
 
