@@ -317,7 +317,7 @@ def _check_sb3(pairs) -> None:
         env = gym.make(env_id)
         try:
             SB3Policy(models[spec.name], env, spec.decision_period, spec.agent_observation, spec.goal_offset,
-                      spec.velocity_target)
+                      spec.velocity_target, spec.offset_scales)
         except ValueError as error:
             raise ValueError(f"--policy {spec.name} on {env_id}: {error}") from None
         finally:

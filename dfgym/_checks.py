@@ -36,6 +36,13 @@ def boolean(name: str, value) -> bool:
     return value
 
 
+def offset_pair(value) -> tuple[float, float]:
+    """``offset_scales`` of :class:`dfgym.wrappers.AgentObservation`: two positive finite numbers (m, rad)."""
+    if not (isinstance(value, (list, tuple)) and len(value) == 2):
+        raise ValueError(f"offset_scales must be two numbers (position m, rotation rad), got {value!r}")
+    return tuple(positive("offset_scales", v) for v in value)
+
+
 def integer(name: str, value, low: int) -> int:
     """``value`` as an int; ValueError naming ``name`` unless an integer (not a bool) >= ``low``."""
     if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)

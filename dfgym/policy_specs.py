@@ -21,7 +21,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from dfgym._checks import boolean
+from dfgym._checks import boolean, offset_pair
 
 RANDOM = "random"
 SB3_ALGOS = ("a2c", "ppo", "sac", "td3")
@@ -50,7 +50,7 @@ class PolicySpec:
     Trained runs also say their ``env_id``, the ``decision_period`` at which the agent acts
     (its action is held in between, as :class:`dfgym.wrappers.DecisionPeriod` does in
     training) and whether it sees :class:`dfgym.wrappers.AgentObservation` vectors (with the
-    goal offset if ``goal_offset``).
+    goal offset if ``goal_offset``, log-sized with ``offset_scales``).
     """
 
     name: str
@@ -60,6 +60,7 @@ class PolicySpec:
     decision_period: int = 1
     agent_observation: bool = False
     goal_offset: bool = False
+    offset_scales: tuple | None = None
     velocity_target: float | None = None
     """The fraction of the speed limits a unit action asks for, for agents acting through
     :class:`dfgym.wrappers.VelocityTarget` (None: the action is the env's)."""
@@ -87,6 +88,9 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
         run = json.loads((directory / "run.json").read_text())
         algo, env_id, period = run["algo"], run["env_id"], int(run["decision_period"])
         goal_offset = boolean("goal_offset", run.get("goal_offset", False))  # absent in older runs
+        offset_scales = run.get("offset_scales")  # likewise
+        if offset_scales is not None:
+            offset_scales = offset_pair(offset_scales)
         velocity_target = run.get("velocity_target")
         if velocity_target is not None and not (isinstance(velocity_target, (int, float)) and 0 < velocity_target <= 1):
             raise ValueError(f"velocity_target must be in (0, 1], got {velocity_target!r}")
@@ -97,7 +101,8 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
     if not model.is_file():
         raise ValueError(f"--policy {spec!r}: no model.zip in {directory}")
     return PolicySpec(name=spec, path=str(model), algo=sb3, env_id=env_id, decision_period=period,
-                      agent_observation=True, goal_offset=goal_offset, velocity_target=velocity_target,
+                      agent_observation=True, goal_offset=goal_offset, offset_scales=offset_scales,
+                      velocity_target=velocity_target,
                       run_label=label or f"{algo}:{directory.resolve().name}")
 
 
@@ -175,7 +180,7 @@ class SB3Policy:
     """An SB3 model acting on the env's Dict observation, every ``decision_period`` calls.
 
     The model sees :class:`dfgym.wrappers.AgentObservation` vectors (with the goal offset if
-    ``goal_offset``) if ``agent_observation``,
+    ``goal_offset``, log-sized with ``offset_scales``) if ``agent_observation``,
     otherwise the Dict observation, flattened if the model was trained so. Between decisions
     the last action is held, as :class:`dfgym.wrappers.DecisionPeriod` holds it in training;
     the count restarts when ``episode_start`` is true (and on a new policy: one per episode).
@@ -184,14 +189,15 @@ class SB3Policy:
     """
 
     def __init__(self, model, env: gym.Env, decision_period: int = 1, agent_observation: bool = False,
-                 goal_offset: bool = False, velocity_target: float | None = None) -> None:
+                 goal_offset: bool = False, velocity_target: float | None = None,
+                 offset_scales: tuple | None = None) -> None:
         space = env.observation_space
         self._model = model
         self._transform = None
         if agent_observation:
             from dfgym.wrappers import AgentObservation
 
-            view = AgentObservation(env, goal_offset)
+            view = AgentObservation(env, goal_offset, offset_scales)
             self._transform, expected = view.observation, view.observation_space.shape
         elif isinstance(space, gym.spaces.Dict) and not isinstance(model.observation_space, gym.spaces.Dict):
             self._transform = lambda obs: gym.spaces.flatten(space, obs)  # trained under FlattenObservation
@@ -229,7 +235,7 @@ def make_agent(spec: PolicySpec, env: gym.Env, seed: int):
     """Build the policy ``spec`` for ``env`` (the random policy is seeded with ``seed``)."""
     if spec.path is not None:
         return SB3Policy(load_sb3(spec.path, spec.algo), env, spec.decision_period, spec.agent_observation,
-                         spec.goal_offset, spec.velocity_target)
+                         spec.goal_offset, spec.velocity_target, spec.offset_scales)
     if spec.name == RANDOM:
         return RandomPolicy(env.action_space, seed)
     from dfgym.policies import make_policy

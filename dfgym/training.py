@@ -39,7 +39,7 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
-from dfgym._checks import boolean, integer, non_negative, positive
+from dfgym._checks import boolean, integer, non_negative, offset_pair, positive
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping, VelocityTarget
@@ -62,6 +62,8 @@ class Recipe:
     hyperparameters: dict = field(default_factory=dict)
     lagrangian: dict = field(default_factory=dict)
     goal_offset: bool = False
+    offset_scales: tuple | None = None
+    """Log-sized goal offsets of :class:`dfgym.wrappers.AgentObservation` (m, rad; None: raw)."""
     train_episode_steps: int | None = None
     """Control steps per training episode (the env's time limit if None); evaluation always
     runs the env's own time limit."""
@@ -88,7 +90,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     ``ppo-lag`` takes the ``[ppo]`` table, updated by its own ``[ppo-lag]`` table, whose keys
     ``cost_limit``, ``lambda_lr``, ``lambda_initial`` and ``lambda_max`` configure the multiplier.
     An algorithm table's ``goal_offset = true`` gives its agents the goal offset of
-    :class:`dfgym.wrappers.AgentObservation`; the other keys go to SB3. A top-level
+    :class:`dfgym.wrappers.AgentObservation` (log-sized if it also gives ``offset_scales = [m,
+    rad]``); the other keys go to SB3. A top-level
     ``train_episode_steps`` shortens the training episodes (more goals per step of training);
     ``velocity_target = f`` makes the agents' actions joint-velocity targets (f of the limits);
     an ``[eval_env_kwargs]`` table gives the held-out evaluation's env keyword arguments; a
@@ -110,6 +113,11 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         raise ValueError(f"config {path}: goal_offset belongs in an algorithm table ([ppo], [sac], [ppo-lag])")
     try:
         goal_offset = boolean("goal_offset", hyper.pop("goal_offset", False))
+        offset_scales = hyper.pop("offset_scales", None)
+        if offset_scales is not None:
+            offset_scales = offset_pair(offset_scales)
+            if not goal_offset:
+                raise ValueError("offset_scales needs goal_offset = true")
     except ValueError as error:
         raise ValueError(f"config {path}: {error}") from None
     if algo == "ppo-lag" and "cost_limit" not in lagrangian:
@@ -122,7 +130,7 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         if velocity is not None and not (isinstance(velocity, (int, float)) and 0 < velocity <= 1):
             raise ValueError(f"velocity_target must be in (0, 1], got {velocity!r}")
         recipe = Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper,
-                        lagrangian, goal_offset, episode_steps, velocity)
+                        lagrangian, goal_offset, offset_scales, episode_steps, velocity)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
                          f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
@@ -166,7 +174,7 @@ def _read_config(path: Path) -> dict:
 
 def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, goal_offset: bool = False,
                    velocity_target: float | None = None, shaping: dict | None = None, gamma: float = 0.99,
-                   **env_kwargs) -> gym.Env:
+                   offset_scales: tuple | None = None, **env_kwargs) -> gym.Env:
     """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor;
     ``shaping``: PrecisionShaping's scale and tolerance, with discount ``gamma``."""
     env = gym.make(env_id, **env_kwargs)
@@ -175,7 +183,7 @@ def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, go
     env = CostPenalty(DecisionPeriod(env, decision_period), cost_coef)
     if shaping is not None:  # outside CostPenalty: info["task_reward"] stays the env's reward
         env = PrecisionShaping(env, shaping["scale"], shaping["tolerance"], gamma)
-    return AgentObservation(env, goal_offset)
+    return AgentObservation(env, goal_offset, offset_scales)
 
 
 class ProgressBar(BaseCallback):
@@ -244,7 +252,7 @@ def train(
     vec_env = make_vec_env(
         functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset,
                           recipe.velocity_target, recipe.precision_shaping, recipe.hyperparameters.get("gamma", 0.99),
-                          **limit),
+                          recipe.offset_scales, **limit),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -282,6 +290,7 @@ def train(
     run = {
         "env_id": env_id, "algo": algo, "steps": steps, "seed": seed, "n_envs": n_envs,
         "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset,
+        "offset_scales": recipe.offset_scales,
         "train_episode_steps": recipe.train_episode_steps, "velocity_target": recipe.velocity_target,
         "precision_shaping": recipe.precision_shaping, "eval_env_kwargs": recipe.eval_env_kwargs,
         "cost_coef": cost_coef,

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
-from dfgym._checks import boolean, integer, non_negative, positive
+from dfgym._checks import boolean, integer, non_negative, offset_pair, positive
 
 
 class SafetyStep(gym.Wrapper):
@@ -181,11 +181,13 @@ class AgentObservation(gym.ObservationWrapper):
     position (m; forward kinematics of ``q``; x, y on the planar arm), the fingertip-to-target
     vector that Gymnasium's Reacher observes, and for pose goals (x, y, z and a quaternion
     x, y, z, w) the rotation from the end effector to the goal as a rotation vector (rad, world
-    axes: ``log3(R_goal R_ee^T)``).
+    axes: ``log3(R_goal R_ee^T)``). With ``offset_scales = (s_p, s_r)`` (m, rad) each offset ``d``
+    is given as ``d / |d| log(1 + |d| / s)`` instead: the direction, and a size that resolves the
+    last centimetres (0.69 at ``|d| = s``) while a metre stays of order one (4.6 at s = 1 cm).
     A pure function of the observation: no running statistics to save next to an agent.
     """
 
-    def __init__(self, env: gym.Env, goal_offset: bool = False) -> None:
+    def __init__(self, env: gym.Env, goal_offset: bool = False, offset_scales: tuple | None = None) -> None:
         super().__init__(env)
         space = env.observation_space
         if not isinstance(space, gym.spaces.Dict):
@@ -198,6 +200,9 @@ class AgentObservation(gym.ObservationWrapper):
         if self.goal_offset and goal_size not in (2, 3, 7):
             raise ValueError(f"goal_offset needs a 'goal' observation of size 2 (x, y), 3 (x, y, z) or 7 "
                              f"(position and quaternion), got {space.spaces.get('goal')}")
+        self.offset_scales = None if offset_scales is None else offset_pair(offset_scales)
+        if self.offset_scales is not None and not self.goal_offset:
+            raise ValueError("offset_scales applies to the goal offset: it needs goal_offset=True")
         self._position_size = min(goal_size, 3) if self.goal_offset else 0
         self._pose_goal = self.goal_offset and goal_size == 7
         size = sum(int(np.prod(space[key].shape)) for key in self._keys) + self._position_size + 3 * self._pose_goal
@@ -217,7 +222,16 @@ class AgentObservation(gym.ObservationWrapper):
         if self._position_size:
             n, goal = self._position_size, observation["goal"]
             position, rotation = self._model.ee_pose(observation["q"])
-            parts.append(goal[:n] - position[:n])
+            offsets = [goal[:n] - position[:n]]
             if self._pose_goal:
-                parts.append(pin.log3(pin.Quaternion(goal[3:]).toRotationMatrix() @ rotation.T))
+                offsets.append(pin.log3(pin.Quaternion(goal[3:]).toRotationMatrix() @ rotation.T))
+            if self.offset_scales is not None:
+                offsets = [_log_size(d, scale) for d, scale in zip(offsets, self.offset_scales)]
+            parts += offsets
         return np.concatenate(parts).astype(np.float32)
+
+
+def _log_size(offset: np.ndarray, scale: float) -> np.ndarray:
+    """``offset`` with its size ``|d|`` replaced by ``log(1 + |d| / scale)`` (0 stays 0)."""
+    size = float(np.linalg.norm(offset))
+    return offset * (math.log1p(size / scale) / size) if size > 0.0 else offset

@@ -14,7 +14,7 @@ from dfgym import policy_specs
 from dfgym.__main__ import main
 from dfgym.evaluation import EpisodeTask, run_episode
 from dfgym.lagrangian import DualAscent
-from dfgym.training import ALGOS, load_recipe
+from dfgym.training import ALGOS, config_path, load_recipe
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping
 
 PLANAR = "dfgym/PlanarReach-v1"
@@ -169,6 +169,44 @@ def test_agent_observation_goal_offset_is_goal_minus_end_effector(env_id, n, rot
         goal_angle = quaternion_error(rotation_quaternion(rodrigues @ ee_rotation), obs_dict["goal"][3:])
         assert goal_angle < 1e-5
         assert angle == pytest.approx(quaternion_error(rotation_quaternion(ee_rotation), obs_dict["goal"][3:]), abs=1e-5)
+
+
+@pytest.mark.parametrize("env_id, sizes", [(PLANAR, (2,)), ("dfgym/IRB140Reach-v1", (3, 3))])
+def test_log_sized_offsets_keep_the_direction_and_log_the_size(env_id, sizes):
+    scales = (0.01, 0.05)
+    raw = AgentObservation(gym.make(env_id), goal_offset=True)
+    logged = AgentObservation(gym.make(env_id), goal_offset=True, offset_scales=scales)
+    obs_dict, _ = raw.env.reset(seed=5)
+    a, b = raw.observation(obs_dict).astype(np.float64), logged.observation(obs_dict).astype(np.float64)
+    end = len(a)
+    for size, scale in zip(sizes[::-1], scales[:len(sizes)][::-1]):  # the offsets end the vector
+        d, e = a[end - size:end], b[end - size:end]
+        np.testing.assert_allclose(e * np.linalg.norm(d) / np.linalg.norm(e), d, rtol=1e-5)
+        assert np.linalg.norm(e) == pytest.approx(np.log1p(np.linalg.norm(d) / scale), rel=1e-5)
+        end -= size
+    assert np.array_equal(a[:end], b[:end])
+
+
+@pytest.mark.parametrize("kwargs, match", [({"goal_offset": True, "offset_scales": (0.01,)}, "two numbers"),
+                                           ({"goal_offset": True, "offset_scales": (0.01, -1.0)}, "offset_scales"),
+                                           ({"goal_offset": True, "offset_scales": (0.01, float("nan"))}, "offset_scales"),
+                                           ({"offset_scales": (0.01, 0.05)}, "needs goal_offset")])
+def test_bad_offset_scales_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        AgentObservation(gym.make(PLANAR), **kwargs)
+
+
+def test_offset_scales_go_from_the_recipe_to_the_run_record_and_the_agent(tmp_path):
+    config = tmp_path / "c.toml"
+    config.write_text(f'base = "{config_path("dfgym/IRB140Reach-v1")}"\n[sac]\noffset_scales = [0.02, 0.1]\n')
+    assert load_recipe("dfgym/IRB140Reach-v1", "sac", config).offset_scales == (0.02, 0.1)
+    config.write_text('decision_period = 10\neval_episodes = 0\n[sac]\noffset_scales = [0.02, 0.1]\n')
+    with pytest.raises(ValueError, match="needs goal_offset"):
+        load_recipe("dfgym/IRB140Reach-v1", "sac", config)
+    (tmp_path / "run.json").write_text(json.dumps({"algo": "sac", "env_id": "dfgym/IRB140Reach-v1", "decision_period": 10,
+                                                   "goal_offset": True, "offset_scales": [0.02, 0.1]}))
+    (tmp_path / "model.zip").write_bytes(b"")
+    assert policy_specs.parse_policy(str(tmp_path)).offset_scales == (0.02, 0.1)
 
 
 # ------------------------------------------------------------------ recipes
