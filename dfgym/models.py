@@ -252,6 +252,12 @@ class RobotModel:
         qd = self._check(qd, "qd")
         return pin.computeCoriolisMatrix(self.model, self._data, q, qd).copy()
 
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Joint torques (n,) of eq 8, B(q) qdd + h(q, qd) qd + g(q), for the accelerations ``qdd``
+        (Pinocchio's recursive Newton-Euler)."""
+        return pin.rnea(self.model, self._data, self._check(q, "q"), self._check(qd, "qd"),
+                        self._check(qdd, "qdd")).copy()
+
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torques g(q) of eq 8, (n,); read-only (the same array again for the same q)."""
         q, memo = self._at(q)

@@ -214,10 +214,9 @@ class SB3Policy:
         self._held = (None, None)
         self._velocity = None
         if velocity_target is not None:
-            from dfgym.wrappers import VelocityTarget, velocity_command
+            from dfgym.wrappers import VelocityTarget
 
             self._velocity = VelocityTarget(env, velocity_target)  # checks the robot and the fraction
-            self._velocity_command = velocity_command
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         if episode_start is not None and np.any(episode_start):
@@ -228,7 +227,7 @@ class SB3Policy:
         self._count += 1
         if self._velocity is None:
             return self._held
-        return self._velocity_command(self._held[0], obs["qd"], self._velocity.speed, self._velocity.scale), self._held[1]
+        return self._velocity.action(self._held[0], obs), self._held[1]
 
 
 def make_agent(spec: PolicySpec, env: gym.Env, seed: int):

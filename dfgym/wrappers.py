@@ -61,44 +61,48 @@ VELOCITY_TIME = 0.04
 """Time (s) in which :class:`VelocityTarget` asks the joints to reach their target speed."""
 
 
-def velocity_command(target, qd, speed, scale) -> np.ndarray:
-    """The env action (float32 in [-1, 1]) of the joint-acceleration reference that takes ``qd``
-    to the velocity target ``target * speed`` in :data:`VELOCITY_TIME`, clipped to the action
-    limits (``scale``: rad/s^2 of a unit action)."""
-    wanted = np.clip(np.asarray(target, dtype=np.float64), -1.0, 1.0) * speed
-    return np.clip((wanted - np.asarray(qd, dtype=np.float64)) / (VELOCITY_TIME * scale), -1.0, 1.0).astype(np.float32)
-
-
 class VelocityTarget(gym.Wrapper):
-    """The agent's action as joint-velocity targets on an acceleration-controlled robot: a unit
-    action asks joint i for ``fraction`` of its speed limit, and every control step the env gets
-    the acceleration reference that reaches the target in :data:`VELOCITY_TIME` (a proportional
-    velocity loop, part of the agent: :class:`dfgym.policy_specs.SB3Policy` applies the same one
-    in the evaluation). Inside :class:`DecisionPeriod`, the target is held and the loop runs on.
+    """The agent's action as joint-velocity targets: a unit action asks joint i for ``fraction``
+    of its speed limit, and every control step the env gets the command that reaches the target
+    in :data:`VELOCITY_TIME` (a proportional velocity loop, part of the agent:
+    :class:`dfgym.policy_specs.SB3Policy` applies the same one in the evaluation): the
+    acceleration reference ``(target - qd) / VELOCITY_TIME`` on acceleration-controlled arms,
+    its torque by inverse dynamics (Pinocchio's RNEA, gravity included) on torque-controlled
+    ones; clipped to the action limits. Inside :class:`DecisionPeriod`, the target is held and
+    the loop runs on.
     """
 
     def __init__(self, env: gym.Env, fraction: float) -> None:
         super().__init__(env)
         contract = env.unwrapped.contract
-        if contract.control_mode != "acceleration":
-            raise ValueError(f"VelocityTarget needs an acceleration-controlled robot, not {contract.control_mode!r} control")
         if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
             raise ValueError(f"velocity_target must be a fraction of the speed limits in (0, 1], got {fraction!r}")
         self.fraction = float(fraction)
         self.speed = self.fraction * np.asarray(contract.robot_model.qd_max, dtype=np.float64)
         """Joint speeds (rad/s) of a unit action."""
         self.scale = np.asarray(contract.action_scale, dtype=np.float64)
-        self._qd = None
+        self._dynamics = contract.robot_model if contract.control_mode == "torque" else None
+        self._obs = None
+
+    def action(self, target, obs) -> np.ndarray:
+        """The env action (float32 in [-1, 1]) that takes ``obs["qd"]`` to ``target * speed``
+        in :data:`VELOCITY_TIME` (``target`` clipped to [-1, 1])."""
+        wanted = np.clip(np.asarray(target, dtype=np.float64), -1.0, 1.0) * self.speed
+        qd = np.asarray(obs["qd"], dtype=np.float64)
+        if self._dynamics is None:
+            command = (wanted - qd) / (VELOCITY_TIME * self.scale)
+        else:
+            command = self._dynamics.inverse_dynamics(obs["q"], qd, (wanted - qd) / VELOCITY_TIME) / self.scale
+        return np.clip(command, -1.0, 1.0).astype(np.float32)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
-        self._qd = obs["qd"]
+        self._obs = obs
         return obs, info
 
     def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(
-            velocity_command(action, self._qd, self.speed, self.scale))
-        self._qd = obs["qd"]
+        obs, reward, terminated, truncated, info = self.env.step(self.action(action, self._obs))
+        self._obs = obs
         return obs, reward, terminated, truncated, info
 
 

@@ -543,10 +543,44 @@ def test_velocity_target_reaches_the_target_speed():
         np.testing.assert_allclose(given[-1], expected, rtol=1e-6, atol=1e-7)
     assert np.abs(obs["qd"] - wanted).max() < 0.02 * np.abs(wanted).max()
     env.close()
-    with pytest.raises(ValueError, match="acceleration-controlled"):
-        VelocityTarget(gym.make(PLANAR), 0.25)
     with pytest.raises(ValueError, match="velocity_target"):
         VelocityTarget(gym.make("dfgym/IRB140Reach-v1"), 1.5)
+
+
+@pytest.mark.parametrize("env_id", [PLANAR, "dfgym/FrankaReach-v1"])
+def test_velocity_target_on_a_torque_arm_is_inverse_dynamics(env_id):
+    """On torque arms the env gets the RNEA torque of (target - qd) / 40 ms (an independent
+    B(q) qdd + C(q, qd) qd + g(q) from Pinocchio's CRBA, Coriolis matrix and gravity), in
+    units of the action scale; held, the simulated joints reach the target speeds."""
+    import pinocchio as pin
+
+    from dfgym.wrappers import VELOCITY_TIME, VelocityTarget
+
+    env = VelocityTarget(gym.make(env_id), 0.25)
+    model = env.unwrapped.robot_model
+    scale = np.asarray(env.unwrapped.contract.action_scale)
+    obs, _ = env.reset(seed=0)
+    target = np.resize([0.5, -0.3, 0.2, 0.4, -0.2], model.nq)
+    wanted = target * 0.25 * np.asarray(model.qd_max)
+    given = []
+    inner = env.env.step
+
+    def record(action):
+        given.append(np.array(action))
+        return inner(action)
+
+    env.env.step = record
+    data = model.model.createData()
+    for _ in range(round(10 * VELOCITY_TIME / env.unwrapped.contract.control_dt)):  # 10 time constants
+        q, qd = obs["q"], obs["qd"]
+        mass = pin.crba(model.model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        torque = (mass @ ((wanted - qd) / VELOCITY_TIME) + pin.computeCoriolisMatrix(model.model, data, q, qd) @ qd
+                  + pin.computeGeneralizedGravity(model.model, data, q))
+        obs, *_ = env.step(target.astype(np.float32))
+        np.testing.assert_allclose(given[-1], np.clip(torque / scale, -1, 1), rtol=1e-5, atol=1e-6)
+    assert np.abs(obs["qd"] - wanted).max() < 0.02 * np.abs(wanted).max()
+    env.close()
 
 
 def test_corrupt_run_directory_is_rejected(tmp_path):
