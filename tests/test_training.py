@@ -470,7 +470,7 @@ def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
     result = run_episode(EpisodeTask(spec.env_id, spec, seed=10_000, max_steps=steps))
     model = policy_specs.load_sb3(spec.path, spec.algo)
     env = make_agent_env(spec.env_id, run["decision_period"], goal_offset=run.get("goal_offset", False),
-                         velocity_target=run.get("velocity_target"))
+                         velocity_target=run.get("velocity_target"), offset_scales=run.get("offset_scales"))
     obs, _ = env.reset(seed=10_000)
     cost = 0.0
     for _ in range(decisions):
@@ -496,26 +496,29 @@ def test_shipped_agent_acts_in_evaluation_as_in_its_training_wrappers(name):
     assert_evaluation_acts_as_training(policy_specs.parse_policy(name), json.loads((directory / "run.json").read_text()))
 
 
-def test_velocity_target_agent_acts_in_evaluation_as_in_training(tmp_path):
-    """An (untrained) agent acting through VelocityTarget, saved as a run directory, drives the
-    evaluated env as the training wrappers drive it."""
+@pytest.mark.parametrize("env_id, period, offset_scales", [("dfgym/IRB140Reach-v1", 10, None),
+                                                            ("dfgym/FrankaReach-v1", 40, (0.01, 0.05))])
+def test_velocity_target_agent_acts_in_evaluation_as_in_training(tmp_path, env_id, period, offset_scales):
+    """An (untrained) agent acting through VelocityTarget (an acceleration and a torque arm, with
+    raw and log-sized goal offsets), saved as a run directory, drives the evaluated env as the
+    training wrappers drive it."""
     import json
 
     from stable_baselines3 import PPO
 
     from dfgym.training import make_agent_env
 
-    env = make_agent_env("dfgym/IRB140Reach-v1", 10, goal_offset=True, velocity_target=0.25)
+    env = make_agent_env(env_id, period, goal_offset=True, velocity_target=0.25, offset_scales=offset_scales)
     model = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"log_std_init": 0.0})
     env.close()
     with torch.no_grad():  # a policy that moves: a larger output layer than SB3's initial 0.01 gain
         model.policy.action_net.weight.mul_(100.0)
     model.save(tmp_path / "model.zip")
-    run = {"env_id": "dfgym/IRB140Reach-v1", "algo": "ppo", "decision_period": 10, "goal_offset": True,
-           "velocity_target": 0.25}
+    run = {"env_id": env_id, "algo": "ppo", "decision_period": period, "goal_offset": True,
+           "velocity_target": 0.25, "offset_scales": offset_scales}
     (tmp_path / "run.json").write_text(json.dumps(run))
     spec = policy_specs.parse_policy(str(tmp_path))
-    assert spec.velocity_target == 0.25
+    assert spec.velocity_target == 0.25 and spec.offset_scales == offset_scales
     assert_evaluation_acts_as_training(spec, run, decisions=40)
 
 
