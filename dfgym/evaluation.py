@@ -185,8 +185,12 @@ def ray_session(address: str, cpus: int):
         yield ray
         return
     local = address == "local"
+    # Ray runs its workers at nice 15 by default: beside any other load they then get a sliver of
+    # the CPU (an episode took 20-40 s there against 1-2 s in a --jobs worker). A local instance
+    # is ours alone: its workers run at the driver's priority. A cluster keeps its own setting.
     ray.init(address=None if local else address, num_cpus=cpus if local else None, include_dashboard=False,
-             log_to_driver=False, logging_level=logging.WARNING)
+             log_to_driver=False, logging_level=logging.WARNING,
+             _system_config={"worker_niceness": 0} if local else None)
     try:
         yield ray
     finally:

@@ -7,6 +7,7 @@ loopback (``unshare -n``, then ``ip link set lo up``), and checks that Ray's add
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -45,9 +46,12 @@ def test_eval_on_ray_writes_the_episodes_of_the_local_executor(tmp_path):
             addresses = {{context.gcs_address.split(":")[0], ray.util.get_node_ip_address()}}
             addresses |= {{node["NodeManagerAddress"] for node in ray.nodes()}}
             print("addresses", sorted(addresses))
+            import os
+            print("niceness", sorted(set(ray.get([ray.remote(lambda: os.nice(0)).remote() for _ in range(4)]))))
             assert main({[*EVAL, "--ray", "--out", str(tmp_path / "ray")]!r}) == 0
         """, tmp_path)
     assert "addresses ['127.0.0.1']" in out
+    assert f"niceness [{os.nice(0)}]" in out  # a local instance's workers run at the driver's priority
     assert "with Ray (local)" in out
     for name in ("episodes.csv", "aggregate.csv", "results.json"):
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
