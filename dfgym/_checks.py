@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def real(name: str, value, low: float = 0.0, strict: bool = True) -> float:
     """``value`` as a float; ValueError naming ``name`` unless a finite number (not a string or a
@@ -38,9 +40,17 @@ def boolean(name: str, value) -> bool:
 
 def offset_pair(value) -> tuple[float, float]:
     """``offset_scales`` of :class:`dfgym.wrappers.AgentObservation`: two positive finite numbers (m, rad)."""
-    if not (isinstance(value, (list, tuple)) and len(value) == 2):
+    if isinstance(value, str | bytes) or np.ndim(value) != 1 or len(value) != 2:
         raise ValueError(f"offset_scales must be two numbers (position m, rotation rad), got {value!r}")
-    return tuple(positive("offset_scales", v) for v in value)
+    return tuple(positive(f"offset_scales[{i}]", v) for i, v in enumerate(value))
+
+
+def fraction(name: str, value) -> float:
+    """``value`` as a float; ValueError naming ``name`` unless a number (not a bool) in (0, 1]."""
+    number = positive(name, value)
+    if number > 1.0:
+        raise ValueError(f"{name} must be a fraction in (0, 1], got {value!r}")
+    return number
 
 
 def integer(name: str, value, low: int) -> int:

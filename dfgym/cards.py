@@ -125,11 +125,12 @@ def write_card(out: Path, name: str | None = None) -> Path:
         f"| algorithm | {run['algo']} (Stable-Baselines3 {run['versions']['stable_baselines3']}) |",
         f"| env | {run['env_id']}, agent acting every {run['decision_period']} control steps"
         f"{', observing the goal offset (goal_offset = true)' if run.get('goal_offset') else ''}"
-        f"{', log-sized at {:g} m and {:g} rad (offset_scales)'.format(*run['offset_scales']) if run.get('offset_scales') else ''} |",
+        f"{', log-sized at {:g} m (and {:g} rad on pose goals; offset_scales)'.format(*run['offset_scales']) if run.get('offset_scales') else ''} |",
         *([f"| training episodes | up to {run['train_episode_steps']:,} control steps (evaluation: the env's time limit) |"]
           if run.get("train_episode_steps") else []),
         *([f"| action | joint-velocity targets, a unit action {run['velocity_target']:g} of the speed limits, reached by a "
-           "proportional loop in 40 ms (`dfgym.wrappers.VelocityTarget`, in training and evaluation) |"]
+           "proportional loop in 40 ms (its inverse-dynamics torque on torque arms; `dfgym.wrappers.VelocityTarget`, "
+           "in training and evaluation) |"]
           if run.get("velocity_target") else []),
         *([f"| reward shaping (training) | potential-based, Phi = -{run['precision_shaping']['scale']:g} x log(1 + e / "
            f"{run['precision_shaping']['tolerance']:g} m), e the task's progress error (`dfgym.wrappers.PrecisionShaping`); "

@@ -21,7 +21,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from dfgym._checks import boolean, offset_pair
+from dfgym._checks import boolean, fraction, offset_pair
 
 RANDOM = "random"
 SB3_ALGOS = ("a2c", "ppo", "sac", "td3")
@@ -91,9 +91,11 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
         offset_scales = run.get("offset_scales")  # likewise
         if offset_scales is not None:
             offset_scales = offset_pair(offset_scales)
+            if not goal_offset:
+                raise ValueError("offset_scales needs goal_offset = true")
         velocity_target = run.get("velocity_target")
-        if velocity_target is not None and not (isinstance(velocity_target, (int, float)) and 0 < velocity_target <= 1):
-            raise ValueError(f"velocity_target must be in (0, 1], got {velocity_target!r}")
+        if velocity_target is not None:
+            velocity_target = fraction("velocity_target", velocity_target)
         sb3 = _SB3_CLASS[algo]
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise ValueError(f"--policy {spec!r}: {directory / 'run.json'} is not a valid dfgym train record ({type(error).__name__}: {error})") from None
@@ -185,7 +187,8 @@ class SB3Policy:
     the last action is held, as :class:`dfgym.wrappers.DecisionPeriod` holds it in training;
     the count restarts when ``episode_start`` is true (and on a new policy: one per episode).
     With ``velocity_target``, the model's action is a joint-velocity target that every call turns
-    into the env's acceleration action, as :class:`dfgym.wrappers.VelocityTarget` does in training.
+    into the env's action (an acceleration reference, or its inverse-dynamics torque on torque arms),
+    as :class:`dfgym.wrappers.VelocityTarget` does in training.
     """
 
     def __init__(self, model, env: gym.Env, decision_period: int = 1, agent_observation: bool = False,
@@ -216,7 +219,7 @@ class SB3Policy:
         if velocity_target is not None:
             from dfgym.wrappers import VelocityTarget
 
-            self._velocity = VelocityTarget(env, velocity_target)  # checks the robot and the fraction
+            self._velocity = VelocityTarget(env, velocity_target)  # checks the fraction
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         if episode_start is not None and np.any(episode_start):

@@ -39,7 +39,7 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
-from dfgym._checks import boolean, integer, non_negative, offset_pair, positive
+from dfgym._checks import boolean, fraction, integer, non_negative, offset_pair, positive
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping, VelocityTarget
@@ -109,8 +109,9 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         raise ValueError(f"config {path} has no [{'] and ['.join(tables)}] table for --algo {algo}")
     hyper = {k: v for t in tables for k, v in config[t].items()}
     lagrangian = {k: hyper.pop(k) for k in _LAGRANGIAN_KEYS if k in hyper}
-    if "goal_offset" in config:
-        raise ValueError(f"config {path}: goal_offset belongs in an algorithm table ([ppo], [sac], [ppo-lag])")
+    for key in ("goal_offset", "offset_scales"):
+        if key in config:
+            raise ValueError(f"config {path}: {key} belongs in an algorithm table ([ppo], [sac], [ppo-lag])")
     try:
         goal_offset = boolean("goal_offset", hyper.pop("goal_offset", False))
         offset_scales = hyper.pop("offset_scales", None)
@@ -127,8 +128,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         if episode_steps is not None:
             episode_steps = integer("train_episode_steps", episode_steps, 1)
         velocity = config.get("velocity_target")
-        if velocity is not None and not (isinstance(velocity, (int, float)) and 0 < velocity <= 1):
-            raise ValueError(f"velocity_target must be in (0, 1], got {velocity!r}")
+        if velocity is not None:
+            velocity = fraction("velocity_target", velocity)
         recipe = Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper,
                         lagrangian, goal_offset, offset_scales, episode_steps, velocity)
     except (KeyError, TypeError, ValueError) as error:

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from dfgym._checks import boolean, integer, non_negative, offset_pair, positive
+from dfgym._checks import fraction as fraction_of  # VelocityTarget's argument is named fraction
 
 
 class SafetyStep(gym.Wrapper):
@@ -75,9 +76,7 @@ class VelocityTarget(gym.Wrapper):
     def __init__(self, env: gym.Env, fraction: float) -> None:
         super().__init__(env)
         contract = env.unwrapped.contract
-        if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
-            raise ValueError(f"velocity_target must be a fraction of the speed limits in (0, 1], got {fraction!r}")
-        self.fraction = float(fraction)
+        self.fraction = fraction_of("velocity_target", fraction)
         self.speed = self.fraction * np.asarray(contract.robot_model.qd_max, dtype=np.float64)
         """Joint speeds (rad/s) of a unit action."""
         self.scale = np.asarray(contract.action_scale, dtype=np.float64)

@@ -188,8 +188,10 @@ def test_log_sized_offsets_keep_the_direction_and_log_the_size(env_id, sizes):
 
 
 @pytest.mark.parametrize("kwargs, match", [({"goal_offset": True, "offset_scales": (0.01,)}, "two numbers"),
-                                           ({"goal_offset": True, "offset_scales": (0.01, -1.0)}, "offset_scales"),
-                                           ({"goal_offset": True, "offset_scales": (0.01, float("nan"))}, "offset_scales"),
+                                           ({"goal_offset": True, "offset_scales": "ab"}, "two numbers"),
+                                           ({"goal_offset": True, "offset_scales": (0.01, -1.0)}, r"offset_scales\[1\]"),
+                                           ({"goal_offset": True, "offset_scales": (float("nan"), 1)}, r"offset_scales\[0\]"),
+                                           ({"goal_offset": True, "offset_scales": (True, 1)}, r"offset_scales\[0\]"),
                                            ({"offset_scales": (0.01, 0.05)}, "needs goal_offset")])
 def test_bad_offset_scales_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -203,10 +205,20 @@ def test_offset_scales_go_from_the_recipe_to_the_run_record_and_the_agent(tmp_pa
     config.write_text('decision_period = 10\neval_episodes = 0\n[sac]\noffset_scales = [0.02, 0.1]\n')
     with pytest.raises(ValueError, match="needs goal_offset"):
         load_recipe("dfgym/IRB140Reach-v1", "sac", config)
+    config.write_text('decision_period = 10\neval_episodes = 0\noffset_scales = [0.02, 0.1]\n[sac]\ngoal_offset = true\n')
+    with pytest.raises(ValueError, match="offset_scales belongs in an algorithm table"):
+        load_recipe("dfgym/IRB140Reach-v1", "sac", config)
+    config.write_text('decision_period = 10\neval_episodes = 0\nvelocity_target = true\n[sac]\n')
+    with pytest.raises(ValueError, match="velocity_target"):
+        load_recipe("dfgym/IRB140Reach-v1", "sac", config)
     (tmp_path / "run.json").write_text(json.dumps({"algo": "sac", "env_id": "dfgym/IRB140Reach-v1", "decision_period": 10,
                                                    "goal_offset": True, "offset_scales": [0.02, 0.1]}))
     (tmp_path / "model.zip").write_bytes(b"")
     assert policy_specs.parse_policy(str(tmp_path)).offset_scales == (0.02, 0.1)
+    (tmp_path / "run.json").write_text(json.dumps({"algo": "sac", "env_id": "dfgym/IRB140Reach-v1", "decision_period": 10,
+                                                   "offset_scales": [0.02, 0.1]}))
+    with pytest.raises(ValueError, match="needs goal_offset"):
+        policy_specs.parse_policy(str(tmp_path))
 
 
 # ------------------------------------------------------------------ recipes
@@ -265,6 +277,7 @@ def test_short_training_run_records_what_it_did(algo, tmp_path, capsys):
     spec = policy_specs.parse_policy(str(out))
     assert (spec.env_id, spec.decision_period, spec.agent_observation) == (PLANAR, 10, True)
     assert spec.goal_offset == run["goal_offset"] == (algo != "sac")
+    assert run["offset_scales"] is None and spec.offset_scales is None
     # the saved model is the algorithm's, for the observation the recipe's wrappers give
     model = policy_specs.load_sb3(str(out / "model.zip"), "sac" if algo == "sac" else "ppo")
     view = AgentObservation(gym.make(PLANAR), goal_offset=run["goal_offset"])
@@ -364,6 +377,22 @@ def test_planar_random_agents_are_evaluated_on_held_out_scenarios(tmp_path):
     held_out, train = (run_episode(EpisodeTask(env_id, spec, 10_000, 100, env_kwargs=kwargs)).metrics["danger_field_integral"]
                        for kwargs in ((("bank", "heldout"),), ()))
     assert recorded == pytest.approx(held_out, rel=1e-12) and held_out != pytest.approx(train, rel=1e-3)
+
+
+def test_torque_arm_velocity_target_run_with_log_sized_offsets_is_recorded(tmp_path):
+    """A (very short) SAC run on the Panda's recipe with offset_scales: run.json records them as
+    a list, the run loads as an agent with them, and the card says both choices."""
+    config = tmp_path / "c.toml"
+    config.write_text(f'base = "{config_path("dfgym/FrankaReach-v1")}"\n[sac]\noffset_scales = [0.01, 0.05]\n')
+    out = tmp_path / "run"
+    assert train_cli("--algo", "sac", "--env", "FrankaReach-v1", "--steps", "64", "--config", str(config),
+                     "--out", str(out), "--eval-episodes", "0") == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["offset_scales"] == [0.01, 0.05] and run["velocity_target"] == 0.25
+    spec = policy_specs.parse_policy(str(out))
+    assert spec.offset_scales == (0.01, 0.05) and spec.velocity_target == 0.25
+    card = (out / "card.md").read_text()
+    assert "log-sized at 0.01 m (and 0.05 rad on pose goals" in card and "inverse-dynamics torque" in card
 
 
 def test_card_safety_table_summarises_the_held_out_episodes(tmp_path):
@@ -522,6 +551,18 @@ def test_velocity_target_agent_acts_in_evaluation_as_in_training(tmp_path, env_i
     assert_evaluation_acts_as_training(spec, run, decisions=40)
 
 
+def _record_actions(wrapper) -> list:
+    """The list that every action ``wrapper`` passes on to the env it wraps is appended to."""
+    given, inner = [], wrapper.env.step
+
+    def record(action):
+        given.append(np.array(action))
+        return inner(action)
+
+    wrapper.env.step = record
+    return given
+
+
 def test_velocity_target_reaches_the_target_speed():
     """The env gets (target - qd) / 40 ms in units of the action scale, clipped; held, the
     simulated joints settle at the target speeds."""
@@ -532,14 +573,7 @@ def test_velocity_target_reaches_the_target_speed():
     obs, _ = env.reset(seed=0)
     target = np.array([0.5, -0.3, 0.2, 0.0, 0.4, -0.2])
     wanted = target * 0.25 * np.asarray(model.qd_max)
-    given = []
-    inner = env.env.step
-
-    def record(action):
-        given.append(np.array(action))
-        return inner(action)
-
-    env.env.step = record
+    given = _record_actions(env)
     for _ in range(100):
         expected = np.clip((wanted - obs["qd"]) / (VELOCITY_TIME * 40.0), -1, 1).astype(np.float32)
         obs, *_ = env.step(target.astype(np.float32))
@@ -565,14 +599,7 @@ def test_velocity_target_on_a_torque_arm_is_inverse_dynamics(env_id):
     obs, _ = env.reset(seed=0)
     target = np.resize([0.5, -0.3, 0.2, 0.4, -0.2], model.nq)
     wanted = target * 0.25 * np.asarray(model.qd_max)
-    given = []
-    inner = env.env.step
-
-    def record(action):
-        given.append(np.array(action))
-        return inner(action)
-
-    env.env.step = record
+    given = _record_actions(env)
     data = model.model.createData()
     for _ in range(round(10 * VELOCITY_TIME / env.unwrapped.contract.control_dt)):  # 10 time constants
         q, qd = obs["q"], obs["qd"]
@@ -606,7 +633,7 @@ def test_run_directory_without_goal_offset_key_loads_without_it(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"algo": "ppo", "env_id": PLANAR, "decision_period": 10}))
     (tmp_path / "model.zip").write_bytes(b"")
     spec = policy_specs.parse_policy(str(tmp_path))
-    assert spec.agent_observation and spec.goal_offset is False
+    assert spec.agent_observation and spec.goal_offset is False and spec.offset_scales is None
 
 
 def test_goal_offset_needs_a_goal_of_a_known_size():
