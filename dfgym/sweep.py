@@ -82,18 +82,25 @@ def literal_or_text(text: str):
 
 def points(axes: Sequence[Axis], sample: int | None = None, seed: int = 0) -> list[dict[str, object]]:
     """The grid of ``axes`` (every combination, the first axis slowest), or ``sample`` points
-    drawn from ``np.random.default_rng(seed)``: each axis uniformly from its values or range."""
+    drawn from ``np.random.default_rng(seed)``: each axis uniformly from its values or range;
+    if every axis is a list of values, ``sample`` distinct points of the grid (no point twice)."""
     keys = [a.key for a in axes]
     if len(set(keys)) < len(keys):
         raise ValueError(f"--param: a key is given twice ({', '.join(keys)})")
+    ranged = [a.key for a in axes if not a.values]
+    grid = [] if ranged else [dict(zip(keys, c)) for c in itertools.product(*(a.values for a in axes))]
     if sample is None:
-        ranged = [a.key for a in axes if not a.values]
         if ranged:
             raise ValueError(f"--param {ranged[0]}: a range LOW:HIGH needs --sample N (a grid needs values)")
-        return [dict(zip(keys, combination)) for combination in itertools.product(*(a.values for a in axes))]
+        return grid
     if sample < 1:
         raise ValueError(f"--sample must be >= 1, got {sample}")
     rng = np.random.default_rng(seed)
+    if grid:
+        if sample > len(grid):
+            raise ValueError(f"--sample {sample}: the grid of the --param values has only {len(grid)} points "
+                             "(run the grid itself, without --sample)")
+        return [grid[i] for i in rng.choice(len(grid), size=sample, replace=False)]
     drawn = []
     for _ in range(sample):
         point = {}

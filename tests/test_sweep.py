@@ -57,6 +57,18 @@ def test_sample_is_seeded_and_within_its_ranges():
         sweep.points(axes, sample=0)
 
 
+def test_sample_of_a_grid_draws_distinct_points():
+    axes = [sweep.parse_axis("a=1,2,3"), sweep.parse_axis("b=x,y")]
+    grid = sweep.points(axes)
+    drawn = sweep.points(axes, sample=6, seed=3)
+    assert sorted(map(str, drawn)) == sorted(map(str, grid))  # all six, each once
+    some = sweep.points(axes, sample=4, seed=3)
+    assert len({str(p) for p in some}) == 4 and all(p in grid for p in some)
+    assert some == sweep.points(axes, sample=4, seed=3) != sweep.points(axes, sample=4, seed=4)
+    with pytest.raises(ValueError, match="only 6 points"):
+        sweep.points(axes, sample=7)
+
+
 def skyline(times, safety, higher_is_safer):
     """Non-dominated points by the sort-and-scan algorithm: by time (then by safety), keep a
     point if it is safer than every faster one kept so far (an oracle independent of the
