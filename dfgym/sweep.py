@@ -132,16 +132,18 @@ def env_keys(env_id: str, point: dict[str, object]) -> set[str]:
     it, or a key of :data:`NOT_SWEPT`."""
     import gymnasium as gym
 
+    from dfgym.tasks import UnknownEnvParameter
+
     taken = set()
     for key, value in point.items():
         if key in NOT_SWEPT:
             raise ValueError(f"--param {key}: not a sweep parameter ({NOT_SWEPT[key]})")
         try:
             gym.make(env_id, **{key: value}).close()
-        except TypeError as error:
-            if "unknown env parameter" not in str(error) or repr(key) not in str(error):
+        except UnknownEnvParameter as error:
+            if key not in getattr(error.__cause__, "names", error.names):
                 raise ValueError(f"--param {key}={value!r} on {env_id}: {error}") from None
-        except ValueError as error:
+        except (TypeError, ValueError) as error:
             raise ValueError(f"--param {key}={value!r} on {env_id}: {error}") from None
         else:
             taken.add(key)

@@ -15,15 +15,24 @@ from dfgym.tasks.reach_pose import ReachPose
 TASKS = {"reach_point": ReachPoint, "reach_pose": ReachPose, "cycle": Cycle}
 
 
+class UnknownEnvParameter(TypeError):
+    """Keyword arguments that neither an env's cell nor its task takes (``names``; gym.make
+    raises a copy of the message only, with this error as its ``__cause__``)."""
+
+    def __init__(self, message: str, names=()) -> None:
+        super().__init__(message)
+        self.names = tuple(names)
+
+
 def make_task(name: str, params: dict) -> Task:
     """The task ``name`` with keyword ``params`` (TypeError naming any it does not take)."""
     if name not in TASKS:
         raise ValueError(f"unknown task {name!r}; known tasks: {', '.join(TASKS)}")
     own, unknown = split_params(TASKS[name], params)
     if unknown:
-        raise TypeError(f"unknown env parameter(s) {', '.join(map(repr, unknown))} (neither the cell nor "
-                         f"the task {name!r} takes them)")
+        raise UnknownEnvParameter(f"unknown env parameter(s) {', '.join(map(repr, unknown))} (neither the cell "
+                                  f"nor the task {name!r} takes them)", unknown)
     return TASKS[name](**own)
 
 
-__all__ = ["TASKS", "Cycle", "ReachPoint", "ReachPose", "Task", "make_task"]
+__all__ = ["TASKS", "Cycle", "ReachPoint", "ReachPose", "Task", "UnknownEnvParameter", "make_task"]
