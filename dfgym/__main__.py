@@ -283,8 +283,10 @@ def _check_make(pairs, env_kwargs) -> None:
             for spec in {s for e, s in pairs if e == env_id and s.path is None}:
                 try:
                     make_agent(spec, env, 0)
-                except (TypeError, ValueError) as error:
-                    raise ValueError(f"--policy-params for {spec.name}: {error}") from None
+                except (TypeError, ValueError) as error:  # a parameter of the policy, or an env kwarg it refuses
+                    given = " and ".join(f"{option} {' '.join(f'{k}={v!r}' for k, v in values)}" for option, values in
+                                         (("--policy-params", spec.params), ("--env-kwargs", env_kwargs)) if values)
+                    raise ValueError(f"{spec.name} on {env_id}{' with ' + given if given else ''}: {error}") from None
         finally:
             env.close()
 

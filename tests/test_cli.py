@@ -61,6 +61,8 @@ def test_corrupt_zip(capsys, tmp_path):
     (("--env-kwargs", "eps"), "expected KEY=VALUE"),
     (("--env-kwargs", "eps=0.1", "eps=0.2"), "eps given twice"),
     (("--policy", "passivity", "--policy-params", "alfa=2"), "unexpected keyword argument 'alfa'"),
+    (("--policy", "passivity", "--policy-params", "alpha=200"), "with --policy-params alpha=200: alpha = 200.0: above"),
+    (("--policy", "passivity", "--env-kwargs", "eps=1e-4"), "passivity on dfgym/PlanarReach-v1 with --env-kwargs eps=0.0001: eps"),
 ])
 def test_bad_arguments(capsys, args, message):
     assert message in error_of(capsys, "--env", ENV, *args)
