@@ -318,8 +318,7 @@ def _check_sb3(pairs) -> None:
             models[spec.name] = load_sb3(spec.path, spec.algo)
         env = gym.make(env_id)
         try:
-            SB3Policy(models[spec.name], env, spec.decision_period, spec.agent_observation, spec.goal_offset,
-                      spec.velocity_target, spec.offset_scales)
+            SB3Policy.from_spec(models[spec.name], env, spec)
         except ValueError as error:
             raise ValueError(f"--policy {spec.name} on {env_id}: {error}") from None
         finally:

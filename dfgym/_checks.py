@@ -38,11 +38,17 @@ def boolean(name: str, value) -> bool:
     return value
 
 
-def offset_pair(value) -> tuple[float, float]:
-    """``offset_scales`` of :class:`dfgym.wrappers.AgentObservation`: two positive finite numbers (m, rad)."""
+def offset_scales(value, goal_offset: bool) -> tuple[float, float] | None:
+    """``offset_scales`` of :class:`dfgym.wrappers.AgentObservation`: None, or two positive
+    finite numbers (m, rad), which only a ``goal_offset`` observation takes."""
+    if value is None:
+        return None
     if isinstance(value, str | bytes) or np.ndim(value) != 1 or len(value) != 2:
         raise ValueError(f"offset_scales must be two numbers (position m, rotation rad), got {value!r}")
-    return tuple(positive(f"offset_scales[{i}]", v) for i, v in enumerate(value))
+    scales = tuple(positive(f"offset_scales[{i}]", v) for i, v in enumerate(value))
+    if not goal_offset:
+        raise ValueError("offset_scales needs goal_offset = true (it sizes the goal offset)")
+    return scales
 
 
 def fraction(name: str, value) -> float:

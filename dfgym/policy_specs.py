@@ -21,7 +21,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from dfgym._checks import boolean, fraction, offset_pair
+from dfgym._checks import boolean, fraction, offset_scales
 
 RANDOM = "random"
 SB3_ALGOS = ("a2c", "ppo", "sac", "td3")
@@ -88,11 +88,7 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
         run = json.loads((directory / "run.json").read_text())
         algo, env_id, period = run["algo"], run["env_id"], int(run["decision_period"])
         goal_offset = boolean("goal_offset", run.get("goal_offset", False))  # absent in older runs
-        offset_scales = run.get("offset_scales")  # likewise
-        if offset_scales is not None:
-            offset_scales = offset_pair(offset_scales)
-            if not goal_offset:
-                raise ValueError("offset_scales needs goal_offset = true")
+        scales = offset_scales(run.get("offset_scales"), goal_offset)  # likewise
         velocity_target = run.get("velocity_target")
         if velocity_target is not None:
             velocity_target = fraction("velocity_target", velocity_target)
@@ -103,7 +99,7 @@ def _run_spec(directory: Path, spec: str, label: str | None = None) -> PolicySpe
     if not model.is_file():
         raise ValueError(f"--policy {spec!r}: no model.zip in {directory}")
     return PolicySpec(name=spec, path=str(model), algo=sb3, env_id=env_id, decision_period=period,
-                      agent_observation=True, goal_offset=goal_offset, offset_scales=offset_scales,
+                      agent_observation=True, goal_offset=goal_offset, offset_scales=scales,
                       velocity_target=velocity_target,
                       run_label=label or f"{algo}:{directory.resolve().name}")
 
@@ -221,6 +217,12 @@ class SB3Policy:
 
             self._velocity = VelocityTarget(env, velocity_target)  # checks the fraction
 
+    @classmethod
+    def from_spec(cls, model, env: gym.Env, spec: PolicySpec) -> SB3Policy:
+        """``model`` acting on ``env`` as the run ``spec`` says (decision period, observation, actions)."""
+        return cls(model, env, spec.decision_period, spec.agent_observation, spec.goal_offset,
+                   spec.velocity_target, spec.offset_scales)
+
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         if episode_start is not None and np.any(episode_start):
             self._count = 0
@@ -236,8 +238,7 @@ class SB3Policy:
 def make_agent(spec: PolicySpec, env: gym.Env, seed: int):
     """Build the policy ``spec`` for ``env`` (the random policy is seeded with ``seed``)."""
     if spec.path is not None:
-        return SB3Policy(load_sb3(spec.path, spec.algo), env, spec.decision_period, spec.agent_observation,
-                         spec.goal_offset, spec.velocity_target, spec.offset_scales)
+        return SB3Policy.from_spec(load_sb3(spec.path, spec.algo), env, spec)
     if spec.name == RANDOM:
         return RandomPolicy(env.action_space, seed)
     from dfgym.policies import make_policy

@@ -23,7 +23,6 @@ import copy
 import functools
 import importlib.util
 import json
-import math
 import time
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -39,7 +38,7 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from tqdm import tqdm
 
-from dfgym._checks import boolean, fraction, integer, non_negative, offset_pair, positive
+from dfgym._checks import boolean, fraction, integer, non_negative, offset_scales, positive
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
 from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping, VelocityTarget
@@ -114,11 +113,7 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
             raise ValueError(f"config {path}: {key} belongs in an algorithm table ([ppo], [sac], [ppo-lag])")
     try:
         goal_offset = boolean("goal_offset", hyper.pop("goal_offset", False))
-        offset_scales = hyper.pop("offset_scales", None)
-        if offset_scales is not None:
-            offset_scales = offset_pair(offset_scales)
-            if not goal_offset:
-                raise ValueError("offset_scales needs goal_offset = true")
+        scales = offset_scales(hyper.pop("offset_scales", None), goal_offset)
     except ValueError as error:
         raise ValueError(f"config {path}: {error}") from None
     if algo == "ppo-lag" and "cost_limit" not in lagrangian:
@@ -131,7 +126,7 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         if velocity is not None:
             velocity = fraction("velocity_target", velocity)
         recipe = Recipe(env_id, algo, int(config["decision_period"]), int(config["eval_episodes"]), hyper,
-                        lagrangian, goal_offset, offset_scales, episode_steps, velocity)
+                        lagrangian, goal_offset, scales, episode_steps, velocity)
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
                          f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
@@ -140,9 +135,7 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         try:
             if not (isinstance(shaping, dict) and set(shaping) == {"scale", "tolerance"}):
                 raise ValueError(f"must be a table of scale and tolerance, got {shaping!r}")
-            shaping = {k: positive(f"precision_shaping.{k}", v) for k, v in shaping.items()}
-            if not all(math.isfinite(v) for v in shaping.values()):
-                raise ValueError(f"scale and tolerance must be finite, got {shaping!r}")
+            shaping = {k: positive(f"precision_shaping.{k}", v) for k, v in shaping.items()}  # finite and > 0
         except ValueError as error:
             raise ValueError(f"config {path}: precision_shaping: {error}") from None
         recipe = replace(recipe, precision_shaping=shaping)

@@ -15,8 +15,9 @@ import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
-from dfgym._checks import boolean, integer, non_negative, offset_pair, positive
+from dfgym._checks import boolean, integer, non_negative, positive
 from dfgym._checks import fraction as fraction_of  # VelocityTarget's argument is named fraction
+from dfgym._checks import offset_scales as checked_scales  # AgentObservation keeps the name for its attribute
 
 
 class SafetyStep(gym.Wrapper):
@@ -203,9 +204,7 @@ class AgentObservation(gym.ObservationWrapper):
         if self.goal_offset and goal_size not in (2, 3, 7):
             raise ValueError(f"goal_offset needs a 'goal' observation of size 2 (x, y), 3 (x, y, z) or 7 "
                              f"(position and quaternion), got {space.spaces.get('goal')}")
-        self.offset_scales = None if offset_scales is None else offset_pair(offset_scales)
-        if self.offset_scales is not None and not self.goal_offset:
-            raise ValueError("offset_scales applies to the goal offset: it needs goal_offset=True")
+        self.offset_scales = checked_scales(offset_scales, self.goal_offset)
         self._position_size = min(goal_size, 3) if self.goal_offset else 0
         self._pose_goal = self.goal_offset and goal_size == 7
         size = sum(int(np.prod(space[key].shape)) for key in self._keys) + self._position_size + 3 * self._pose_goal
