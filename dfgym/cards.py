@@ -136,6 +136,9 @@ def write_card(out: Path, name: str | None = None) -> Path:
            f"{run['precision_shaping']['tolerance']:g} m), e the task's progress error (`dfgym.wrappers.PrecisionShaping`); "
            "the returns below include it |"]
           if run.get("precision_shaping") else []),
+        *([f"| path shaping (training) | potential-based, Phi = -{run['path_shaping']['scale']:g} x D(q), D the "
+           "contact-free joint-space path length to the goal (rad; `dfgym.wrappers.PathShaping`); the returns below include it |"]
+          if run.get("path_shaping") else []),
         f"| seed | {run['seed']} |",
         f"| training steps | {run['steps']:,} agent steps on {run['n_envs']} env(s), {len(episodes['steps'])} episodes |",
         f"| wall time | {run['wall_time_s'] / 60:.1f} min (a 2-core CPU machine) |",

@@ -5,7 +5,8 @@ with lambda raised by dual ascent on the episode cost (:mod:`dfgym.lagrangian`).
 wrapped as :mod:`dfgym.wrappers` says: ``DecisionPeriod`` (the agent acts every
 ``decision_period`` control steps), ``CostPenalty`` (``--cost-coef``, or lambda), then
 ``AgentObservation``, and SB3's ``Monitor`` (a recipe's ``velocity_target``: ``VelocityTarget``
-inside them all; its ``[precision_shaping]``: ``PrecisionShaping`` around ``CostPenalty``). ``--steps`` counts the agent's decisions.
+inside them all; its ``[precision_shaping]`` and ``[path_shaping]``: ``PrecisionShaping`` and
+``PathShaping`` around ``CostPenalty``). ``--steps`` counts the agent's decisions.
 
 Hyperparameters live in ``baselines/configs/<env name>.toml`` (installed with the package), one
 table per algorithm. A run writes to ``--out``: ``model.zip``; ``run.json`` (the command, recipe,
@@ -41,7 +42,7 @@ from tqdm import tqdm
 from dfgym._checks import boolean, fraction, integer, non_negative, offset_scales, positive
 from dfgym.cards import write_card
 from dfgym.lagrangian import DualAscent, LagrangianCallback
-from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PrecisionShaping, VelocityTarget
+from dfgym.wrappers import AgentObservation, CostPenalty, DecisionPeriod, PathShaping, PrecisionShaping, VelocityTarget
 
 ALGOS = ("ppo", "sac", "ppo-lag")
 """Algorithms of ``dfgym train --algo``."""
@@ -71,6 +72,8 @@ class Recipe:
     limits (None: on the env's action)."""
     precision_shaping: dict | None = None
     """``scale`` and ``tolerance`` of :class:`dfgym.wrappers.PrecisionShaping` in training (None: none)."""
+    path_shaping: dict | None = None
+    """``scale`` of :class:`dfgym.wrappers.PathShaping` in training (None: none)."""
     eval_env_kwargs: dict = field(default_factory=dict)
     """``gym.make`` keyword arguments of the held-out evaluation (PlanarRandom-v1: the bank's
     held-out scenarios, ``bank = "heldout"``); training uses the env's defaults."""
@@ -95,7 +98,8 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     ``velocity_target = f`` makes the agents' actions joint-velocity targets (f of the limits);
     an ``[eval_env_kwargs]`` table gives the held-out evaluation's env keyword arguments; a
     ``[precision_shaping]`` table (``scale``, ``tolerance``) adds potential-based shaping in
-    training (:class:`dfgym.wrappers.PrecisionShaping`, with the algorithm's ``gamma``).
+    training (:class:`dfgym.wrappers.PrecisionShaping`, with the algorithm's ``gamma``), a
+    ``[path_shaping]`` table (``scale``) that of :class:`dfgym.wrappers.PathShaping`.
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -130,15 +134,16 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     except (KeyError, TypeError, ValueError) as error:
         raise ValueError(f"config {path}: needs integers decision_period and eval_episodes, "
                          f"train_episode_steps >= 1 and velocity_target in (0, 1] if given ({error})") from None
-    shaping = config.get("precision_shaping")
-    if shaping is not None:
-        try:
-            if not (isinstance(shaping, dict) and set(shaping) == {"scale", "tolerance"}):
-                raise ValueError(f"must be a table of scale and tolerance, got {shaping!r}")
-            shaping = {k: positive(f"precision_shaping.{k}", v) for k, v in shaping.items()}  # finite and > 0
-        except ValueError as error:
-            raise ValueError(f"config {path}: precision_shaping: {error}") from None
-        recipe = replace(recipe, precision_shaping=shaping)
+    for name, keys in _SHAPING_KEYS.items():
+        shaping = config.get(name)
+        if shaping is not None:
+            try:
+                if not (isinstance(shaping, dict) and set(shaping) == set(keys)):
+                    raise ValueError(f"must be a table of {' and '.join(keys)}, got {shaping!r}")
+                shaping = {k: positive(f"{name}.{k}", v) for k, v in shaping.items()}  # finite and > 0
+            except ValueError as error:
+                raise ValueError(f"config {path}: {name}: {error}") from None
+            recipe = replace(recipe, **{name: shaping})
     eval_env_kwargs = config.get("eval_env_kwargs", {})
     if eval_env_kwargs:
         try:
@@ -149,6 +154,10 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         except (TypeError, ValueError) as error:
             raise ValueError(f"config {path}: eval_env_kwargs {eval_env_kwargs!r}: {error}") from None
     return replace(recipe, eval_env_kwargs=eval_env_kwargs)
+
+
+_SHAPING_KEYS = {"precision_shaping": ("scale", "tolerance"), "path_shaping": ("scale",)}
+"""The shaping tables of a recipe and their keys."""
 
 
 def _read_config(path: Path) -> dict:
@@ -167,16 +176,19 @@ def _read_config(path: Path) -> dict:
 
 
 def make_agent_env(env_id: str, decision_period: int, cost_coef: float = 0.0, goal_offset: bool = False,
-                   velocity_target: float | None = None, shaping: dict | None = None, gamma: float = 0.99,
-                   offset_scales: tuple | None = None, **env_kwargs) -> gym.Env:
+                   velocity_target: float | None = None, precision_shaping: dict | None = None, gamma: float = 0.99,
+                   offset_scales: tuple | None = None, path_shaping: dict | None = None, **env_kwargs) -> gym.Env:
     """``gym.make(env_id)`` in the agents' wrappers (module docstring), without Monitor;
-    ``shaping``: PrecisionShaping's scale and tolerance, with discount ``gamma``."""
+    ``precision_shaping``: PrecisionShaping's scale and tolerance, ``path_shaping``: PathShaping's scale,
+    with discount ``gamma``."""
     env = gym.make(env_id, **env_kwargs)
     if velocity_target is not None:
         env = VelocityTarget(env, velocity_target)
     env = CostPenalty(DecisionPeriod(env, decision_period), cost_coef)
-    if shaping is not None:  # outside CostPenalty: info["task_reward"] stays the env's reward
-        env = PrecisionShaping(env, shaping["scale"], shaping["tolerance"], gamma)
+    if precision_shaping is not None:  # outside CostPenalty: info["task_reward"] stays the env's reward
+        env = PrecisionShaping(env, precision_shaping["scale"], precision_shaping["tolerance"], gamma)
+    if path_shaping is not None:
+        env = PathShaping(env, path_shaping["scale"], gamma)
     return AgentObservation(env, goal_offset, offset_scales)
 
 
@@ -246,7 +258,7 @@ def train(
     vec_env = make_vec_env(
         functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset,
                           recipe.velocity_target, recipe.precision_shaping, recipe.hyperparameters.get("gamma", 0.99),
-                          recipe.offset_scales, **limit),
+                          recipe.offset_scales, recipe.path_shaping, **limit),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
@@ -286,7 +298,8 @@ def train(
         "decision_period": recipe.decision_period, "goal_offset": recipe.goal_offset,
         "offset_scales": recipe.offset_scales,
         "train_episode_steps": recipe.train_episode_steps, "velocity_target": recipe.velocity_target,
-        "precision_shaping": recipe.precision_shaping, "eval_env_kwargs": recipe.eval_env_kwargs,
+        "precision_shaping": recipe.precision_shaping, "path_shaping": recipe.path_shaping,
+        "eval_env_kwargs": recipe.eval_env_kwargs,
         "cost_coef": cost_coef,
         "lagrangian": {**recipe.lagrangian, "final_lambda": multiplier.value} if multiplier else None,
         "hyperparameters": recipe.hyperparameters, "command": command, "wall_time_s": round(wall, 1),

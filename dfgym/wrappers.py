@@ -3,8 +3,8 @@
 The stack that ``dfgym train`` builds around an env is ``DecisionPeriod`` (the agent acts every
 ``period`` control steps), ``CostPenalty`` (reward minus a coefficient times the danger-field
 cost), then ``AgentObservation`` (the Dict observation as one scaled vector); a recipe may add
-``VelocityTarget`` (joint-velocity actions) inside and ``PrecisionShaping`` (potential-based
-shaping) at the decision level.
+``VelocityTarget`` (joint-velocity actions) inside and ``PrecisionShaping`` or ``PathShaping``
+(potential-based shaping) at the decision level.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import pinocchio as pin
 from dfgym._checks import boolean, integer, non_negative, positive
 from dfgym._checks import fraction as fraction_of  # VelocityTarget's argument is named fraction
 from dfgym._checks import offset_scales as checked_scales  # AgentObservation keeps the name for its attribute
+from dfgym.cells.posts import PostsCell
 
 
 class SafetyStep(gym.Wrapper):
@@ -137,43 +138,87 @@ class CostPenalty(gym.Wrapper):
         return obs, reward - self.cost_coef * info["cost"], terminated, truncated, info
 
 
-class PrecisionShaping(gym.Wrapper):
-    """Potential-based reward shaping (Ng, Harada and Russell, 1999) that pays precision near
-    the goal: reward + gamma Phi(s') - Phi(s) with Phi = -scale log(1 + e / tolerance), e the
-    task's progress error (pose tasks: position + ``ORIENTATION_WEIGHT`` x angle). The dense
-    reward pays 10 per metre everywhere; Phi pays scale / (tolerance + e) per metre, most
-    where the last centimetres decide success. Shaping of this form leaves the task's optimal
-    policies unchanged; Phi is 0 after termination, kept at truncation (SB3 bootstraps there).
-    Apply it where the agent decides (outside :class:`DecisionPeriod`), with the agent's
-    discount ``gamma``. On a cycle task Phi jumps at each new goal (still potential-based: the
-    goal is observed). Training returns then include the shaping.
+class PotentialShaping(gym.Wrapper):
+    """Potential-based reward shaping (Ng, Harada and Russell, 1999): reward + gamma Phi(s') -
+    Phi(s), with the potential ``Phi`` of a subclass. Shaping of this form leaves the task's
+    optimal policies unchanged; Phi is 0 after termination, kept at truncation (SB3 bootstraps
+    there); ``info["shaping"]`` is the term added. Apply it where the agent decides (outside
+    :class:`DecisionPeriod`), with the agent's discount ``gamma``. Training returns then include
+    the shaping: its discounted sum is -Phi(s_0) whatever the agent does, while its plain sum
+    also gains (1 - gamma) |Phi(s')| per decision (Phi <= 0).
     """
 
-    def __init__(self, env: gym.Env, scale: float, tolerance: float, gamma: float) -> None:
+    def __init__(self, env: gym.Env, gamma: float) -> None:
         super().__init__(env)
-        self.scale, self.tolerance = positive("scale", scale), positive("tolerance", tolerance)
         self.gamma = float(gamma)
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
         self._potential = 0.0
 
-    def _phi(self, obs) -> float:
-        base = self.env.unwrapped
-        error = base.task.status(base.robot_model.kinematics(obs["q"]), obs["qd"])[1]
-        return -self.scale * math.log1p(error / self.tolerance)
+    def potential(self, obs) -> float:
+        """Phi of the observation ``obs`` (the env's Dict observation)."""
+        raise NotImplementedError
+
+    def begin_episode(self) -> None:
+        """Called after each reset of the env, before the first potential."""
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
-        self._potential = self._phi(obs)
+        self.begin_episode()
+        self._potential = self.potential(obs)
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        potential = 0.0 if terminated else self._phi(obs)
+        potential = 0.0 if terminated else self.potential(obs)
         shaping = self.gamma * potential - self._potential
         self._potential = potential
         info["shaping"] = shaping
         return obs, reward + shaping, terminated, truncated, info
+
+
+class PrecisionShaping(PotentialShaping):
+    """Potential-based shaping that pays precision near the goal: Phi = -scale log(1 + e /
+    tolerance), e the task's progress error (pose tasks: position + ``ORIENTATION_WEIGHT`` x
+    angle). The dense reward pays 10 per metre everywhere; Phi pays scale / (tolerance + e) per
+    metre, most where the last centimetres decide success. On a cycle task Phi jumps at each new
+    goal (still potential-based: the goal is observed).
+    """
+
+    def __init__(self, env: gym.Env, scale: float, tolerance: float, gamma: float) -> None:
+        super().__init__(env, gamma)
+        self.scale, self.tolerance = positive("scale", scale), positive("tolerance", tolerance)
+
+    def potential(self, obs) -> float:
+        base = self.env.unwrapped
+        error = base.task.status(base.robot_model.kinematics(obs["q"]), obs["qd"])[1]
+        return -self.scale * math.log1p(error / self.tolerance)
+
+
+class PathShaping(PotentialShaping):
+    """Potential-based shaping along the contact-free way on the planar arm among posts: Phi =
+    -scale D(q), D the length (rad) of the shortest joint-space path to the episode's goal that
+    clears the posts (:class:`dfgym.planar_paths.PathDistance`, computed at each reset for the
+    episode's scenario, cached). Where the posts' hollow blocks the straight way, the dense
+    reward (10 per metre of end-effector progress, at most about 20 per radian) leads into it;
+    a scale above 20 makes the sum of both descend along the way around. Static posts only.
+    """
+
+    def __init__(self, env: gym.Env, scale: float, gamma: float) -> None:
+        from dfgym.planar_paths import path_distance  # scipy: imported where the shaping is used
+
+        cell = getattr(env.unwrapped, "cell", None)
+        if not isinstance(cell, PostsCell) or cell.moving:
+            raise ValueError(f"PathShaping needs an env of the planar arm among static posts, got {env.spec.id if env.spec else env}")
+        super().__init__(env, gamma)
+        self.scale = positive("scale", scale)
+        self._path_distance, self._paths = path_distance, None
+
+    def begin_episode(self) -> None:
+        self._paths = self._path_distance(self.env.unwrapped.cell.episode)
+
+    def potential(self, obs) -> float:
+        return -self.scale * self._paths.distance(obs["q"])
 
 
 class AgentObservation(gym.ObservationWrapper):

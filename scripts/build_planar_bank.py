@@ -6,8 +6,8 @@ Draws :func:`dfgym.planar_scenarios.draw_concave_scenario` from ``np.random.defa
 and keeps a draw when
 - its goal has a configuration clear of the posts (two-link inverse kinematics, elbow up or
   down, link surfaces more than 2 cm from the posts' surfaces) that a contact-free path joins to
-  the start (8-connected cells of a GRID x GRID grid over the joint limits whose configurations
-  clear the posts by more than 1 cm; scipy.ndimage.label), and
+  the start (8-connected cells of a 120 x 120 grid over the joint limits whose configurations
+  clear the posts by more than 1 cm: :class:`dfgym.planar_paths.PathDistance`), and
 - steepest descent on the FIRAS potential (:func:`dfgym.policies.firas_descent`, eq 17 with
   SDF_t = 5 at DEFAULT_EPS, section 4's gains) from the start is trapped: it stops at a stationary
   point (gradient norm < 1e-3) more than 10 cm from the goal.
@@ -20,57 +20,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 from dfgym.danger_field import DangerFieldParams
 from dfgym.models import load_robot
-from dfgym.planar_scenarios import (
-    DEFAULT_EPS,
-    FIRAS_SDF_THRESHOLD,
-    LINK_LENGTH,
-    Q_LIMITS,
-    draw_concave_scenario,
-    link_surface_distance,
-)
+from dfgym.planar_paths import GOAL_CLEARANCE, PATH_CLEARANCE, PATH_GRID, PathDistance
+from dfgym.planar_scenarios import DEFAULT_EPS, FIRAS_SDF_THRESHOLD, draw_concave_scenario
 from dfgym.policies import firas_descent
 
-TRAP_ERROR, TRAP_GRADIENT, GOAL_CLEARANCE, PATH_CLEARANCE, GRID = 0.1, 1e-3, 0.02, 0.01, 120
-AXES = [np.linspace(low, high, GRID) for low, high in Q_LIMITS]
+TRAP_ERROR, TRAP_GRADIENT = 0.1, 1e-3
 ROBOT = load_robot("planar2dof")
-
-
-def goal_configurations(goal) -> list[tuple[float, float]]:
-    """The two-link inverse-kinematics solutions (elbow up and down) of the end-effector goal
-    within the joint limits (q1 wrapped into [-pi, pi])."""
-    x, y = goal
-    c2 = (x * x + y * y - 2.0 * LINK_LENGTH**2) / (2.0 * LINK_LENGTH**2)
-    if abs(c2) > 1.0:
-        return []
-    solutions = []
-    for q2 in (math.acos(c2), -math.acos(c2)):
-        q1 = math.atan2(y, x) - math.atan2(LINK_LENGTH * math.sin(q2), LINK_LENGTH * (1.0 + math.cos(q2)))
-        q1 = math.remainder(q1, 2.0 * math.pi)
-        if all(low <= value <= high for (low, high), value in zip(Q_LIMITS, (q1, q2))):
-            solutions.append((q1, q2))
-    return solutions
-
-
-def reachable_goal(scenario) -> bool:
-    """Whether a goal configuration clear by GOAL_CLEARANCE lies in the start's free component."""
-    free = np.array([[link_surface_distance((q1, q2), scenario.obstacles) > PATH_CLEARANCE for q2 in AXES[1]]
-                     for q1 in AXES[0]])
-    labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
-
-    def cell(q):
-        return tuple(int(np.abs(axis - value).argmin()) for axis, value in zip(AXES, q))
-
-    start = labels[cell(scenario.start_q)]
-    return start > 0 and any(link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE and labels[cell(q)] == start
-                             for q in goal_configurations(scenario.goal))
 
 
 def main() -> None:
@@ -89,7 +50,11 @@ def main() -> None:
         if scenario is None:
             invalid += 1
             continue
-        if not reachable_goal(scenario):
+        try:
+            reachable = PathDistance(scenario).start_reachable(scenario.start_q)
+        except ValueError:  # no goal configuration clears the posts
+            reachable = False
+        if not reachable:
             blocked += 1
             continue
         descent = firas_descent(ROBOT, scenario.goal, scenario.points, scenario.start_q, params)
@@ -102,7 +67,7 @@ def main() -> None:
     bank = {
         "seed": args.seed, "draws": draws, "eps": DEFAULT_EPS, "sdf_threshold": FIRAS_SDF_THRESHOLD,
         "criteria": f"a goal configuration clear by > {GOAL_CLEARANCE} m joined to the start by a path "
-                    f"clear by > {PATH_CLEARANCE} m ({GRID} x {GRID} grid); FIRAS descent stationary "
+                    f"clear by > {PATH_CLEARANCE} m ({PATH_GRID} x {PATH_GRID} grid); FIRAS descent stationary "
                     f"(gradient < {TRAP_GRADIENT}) more than {TRAP_ERROR} m from the goal",
         "train": kept[: args.train], "heldout": kept[args.train:],
     }

@@ -1,0 +1,145 @@
+"""dfgym.planar_paths and PathShaping: the contact-free path length among the posts, checked
+against closed forms (the lattice geodesic without posts), the closed-form link clearance and
+connected components (scipy.ndimage.label), and the shaping's telescoping sum."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import dfgym  # noqa: F401  (registers the envs)
+from dfgym.planar_paths import GOAL_CLEARANCE, PATH_CLEARANCE, PathDistance, free_lattice, goal_configurations
+from dfgym.planar_scenarios import NOMINAL_PLANAR, PlanarScenario, bank_scenarios, link_surface_distance
+from dfgym.training import load_recipe
+from dfgym.wrappers import DecisionPeriod, PathShaping
+
+FAR_POST = PlanarScenario(start_q=(0.5, 1.0), goal=(0.0, 1.5), obstacles=((3.0, 3.0, 0.068),))
+"""A post the arm cannot reach: every configuration is free."""
+STEPS = [(di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
+
+
+def _cell(paths, q):
+    return tuple(int(np.abs(axis - x).argmin()) for axis, x in zip(paths.axes, q))
+
+
+def test_goal_configurations_reach_the_goal():
+    for goal in [(0.0, 1.5), (-1.2, -0.7), NOMINAL_PLANAR.goal]:
+        solutions = goal_configurations(goal)
+        assert len(solutions) == 2
+        for q1, q2 in solutions:
+            tip = (math.cos(q1) + math.cos(q1 + q2), math.sin(q1) + math.sin(q1 + q2))
+            assert tip == pytest.approx(goal, abs=1e-12)
+    assert goal_configurations((2.5, 0.0)) == []
+
+
+def test_without_posts_the_length_is_the_lattice_geodesic():
+    """No configuration touches the far post: the length at each lattice point is the octile
+    distance (diagonal steps, then straight ones) to the nearer goal configuration's point."""
+    paths = PathDistance(FAR_POST)
+    h1, h2 = (axis[1] - axis[0] for axis in paths.axes)
+    targets = [_cell(paths, q) for q in goal_configurations(FAR_POST.goal)]
+    assert paths.reachable.all()
+    rng = np.random.default_rng(0)
+    for i, j in rng.integers(0, len(paths.axes[0]), size=(200, 2)):
+        want = min(min(abs(i - a), abs(j - b)) * math.hypot(h1, h2) + max(abs(i - a) - abs(j - b), 0) * h1
+                   + max(abs(j - b) - abs(i - a), 0) * h2 for a, b in targets)
+        assert paths.lengths[i, j] == pytest.approx(want, rel=1e-12, abs=1e-12)
+        assert paths.distance((paths.axes[0][i], paths.axes[1][j])) == pytest.approx(want, rel=1e-12, abs=1e-12)
+    # between lattice points: bilinear (the mean of a cell's corners at its centre)
+    q = (paths.axes[0][10] + h1 / 2, paths.axes[1][20] + h2 / 2)
+    assert paths.distance(q) == pytest.approx(paths.lengths[10:12, 20:22].mean(), rel=1e-12)
+
+
+@pytest.mark.parametrize("index", [0, 57, 199])
+def test_paths_in_the_bank_go_round_the_posts(index):
+    """From the start, stepping to the neighbour that continues the shortest path (length of
+    the neighbour plus the step = length here) ends at a goal configuration with every visited
+    configuration clear of the posts by the closed-form surface distance; the reachable points
+    are the start's connected component of free points (scipy.ndimage.label); the length is
+    never below the straight joint-space line to the goal configurations."""
+    scenario = bank_scenarios("train")[index]
+    paths = PathDistance(scenario)
+    free = free_lattice(scenario.obstacles, paths.axes)
+    h = [axis[1] - axis[0] for axis in paths.axes]
+    cell = _cell(paths, scenario.start_q)
+    assert paths.reachable[cell]
+    targets = {_cell(paths, q) for q in goal_configurations(scenario.goal)
+               if link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE}
+    for _ in range(10_000):
+        if paths.lengths[cell] == 0.0:
+            break
+        q = (paths.axes[0][cell[0]], paths.axes[1][cell[1]])
+        assert link_surface_distance(q, scenario.obstacles) > PATH_CLEARANCE
+        options = [((cell[0] + di, cell[1] + dj), math.hypot(di * h[0], dj * h[1])) for di, dj in STEPS]
+        options = [(c, w) for c, w in options if 0 <= c[0] < free.shape[0] and 0 <= c[1] < free.shape[1] and free[c]]
+        here = paths.lengths[cell]
+        cell, step = min(options, key=lambda option: paths.lengths[option[0]] + option[1])
+        assert paths.lengths[cell] + step == pytest.approx(here, rel=1e-9)
+    assert cell in targets
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+    assert np.array_equal(paths.reachable & free, labels == labels[_cell(paths, scenario.start_q)])
+    ends = np.array(goal_configurations(scenario.goal))
+    grid = np.stack(np.meshgrid(*paths.axes, indexing="ij"), axis=-1)
+    straight = np.min(np.linalg.norm(grid[:, :, None, :] - ends, axis=-1), axis=-1)
+    cell_size = math.hypot(*h)
+    assert np.all(paths.lengths[paths.reachable & free] >= straight[paths.reachable & free] - cell_size)
+
+
+def test_points_in_contact_take_their_nearest_free_value():
+    paths = PathDistance(NOMINAL_PLANAR)
+    free = free_lattice(NOMINAL_PLANAR.obstacles, paths.axes)
+    assert not free.all()
+    values = {float(v) for v in paths.lengths[free]}
+    assert all(float(v) in values for v in paths.lengths[~free])
+
+
+def test_path_distance_refuses_bad_input():
+    with pytest.raises(ValueError, match="scenario"):
+        PathDistance((0.0, 1.0))
+    with pytest.raises(ValueError, match="grid"):
+        PathDistance(NOMINAL_PLANAR, grid=1)
+    with pytest.raises(ValueError, match="clearance"):
+        PathDistance(NOMINAL_PLANAR, clearance=-0.1)
+    elbows = tuple((math.cos(q1), math.sin(q1), 0.05) for q1, _ in goal_configurations((0.0, 1.5)))
+    with pytest.raises(ValueError, match="goal configuration"):  # posts on both goal configurations' elbows
+        PathDistance(PlanarScenario(start_q=(-1.0, 1.0), goal=(0.0, 1.5), obstacles=elbows))
+
+
+def test_path_shaping_telescopes_to_the_path_length_change():
+    """Each decision adds gamma Phi(q') - Phi(q), Phi = -scale D(q) with D of the episode's
+    scenario (a new one each reset on PlanarRandom-v1), computed here afresh."""
+    for gamma in (0.9, 1.0):
+        env = PathShaping(DecisionPeriod(gym.make("dfgym/PlanarRandom-v1"), 10), 30.0, gamma)
+        for seed in (3, 4):
+            obs, _ = env.reset(seed=seed)
+            paths = PathDistance(env.unwrapped.cell.episode)
+            phi = lambda q: -30.0 * paths.distance(q)  # noqa: E731
+            previous, start, total = phi(obs["q"]), phi(obs["q"]), 0.0
+            rng = np.random.default_rng(seed)
+            for _ in range(30):
+                obs, reward, terminated, _, info = env.step(rng.uniform(-1.0, 1.0, 2))
+                now = 0.0 if terminated else phi(obs["q"])
+                assert info["shaping"] == pytest.approx(gamma * now - previous, rel=1e-12, abs=1e-12)
+                total, previous = total + info["shaping"], now
+            if gamma == 1.0:
+                assert total == pytest.approx(now - start, rel=1e-9, abs=1e-12)
+        env.close()
+
+
+def test_path_shaping_needs_static_posts_and_a_positive_scale(tmp_path):
+    with pytest.raises(ValueError, match="static posts"):
+        PathShaping(gym.make("dfgym/PlanarMoving-v1"), 30.0, 0.99)
+    with pytest.raises(ValueError, match="static posts"):
+        PathShaping(gym.make("dfgym/IRB140Reach-v1"), 30.0, 0.99)
+    with pytest.raises(ValueError, match="scale"):
+        PathShaping(gym.make("dfgym/PlanarReach-v1"), 0.0, 0.99)
+    config = tmp_path / "recipe.toml"
+    base = 'decision_period = 10\neval_episodes = 0\n[ppo]\nlearning_rate = 3e-4\n'
+    config.write_text(base + '[path_shaping]\nscale = 25\n')
+    assert load_recipe("dfgym/PlanarRandom-v1", "ppo", config).path_shaping == {"scale": 25.0}
+    for table in ('[path_shaping]\nscale = -1\n', '[path_shaping]\nscale = 1\ntolerance = 0.1\n'):
+        config.write_text(base + table)
+        with pytest.raises(ValueError, match="path_shaping"):
+            load_recipe("dfgym/PlanarRandom-v1", "ppo", config)
