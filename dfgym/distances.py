@@ -79,7 +79,7 @@ def min_surface_distance(a, b, radii, ends, other_radii) -> float:
     negative radius.
     """
     a, b, radii, ends, other_radii = (
-        _checked(name, x, shape) for name, x, shape in (
+        checked_array(name, x, shape) for name, x, shape in (
             ("a", a, (-1, 3)), ("b", b, (-1, 3)), ("radii", radii, (-1,)),
             ("ends", ends, (-1, 2, 3)), ("other_radii", other_radii, (-1,)),
         )
@@ -95,7 +95,9 @@ def min_surface_distance(a, b, radii, ends, other_radii) -> float:
     return float(capsules_distance(a, b, radii, ends, other_radii))
 
 
-def _checked(name: str, x, shape: tuple[int, ...]) -> np.ndarray:
+def checked_array(name: str, x, shape: tuple[int, ...]) -> np.ndarray:
+    """``x`` as a new float64 array; ValueError naming ``name`` unless real, finite and of
+    ``shape`` (-1: any size)."""
     try:
         x = np.array(x, dtype=np.float64)  # a writable C-contiguous copy: one signature
     except (TypeError, ValueError):

@@ -4,7 +4,7 @@
 configuration to the goal's configurations that keeps the links' surfaces more than
 ``clearance`` from the posts: Dijkstra's algorithm (scipy) over the 8-connected cells of a
 ``grid`` x ``grid`` lattice of the joint limits (joint 1 stops at +-pi: no wrap-around). It is
-the navigation function of the concave scenarios, in which the straight way is blocked (the
+a navigation potential for the concave scenarios, in which the straight way is blocked (the
 end-effector distance, which the dense reward pays, leads into the posts' hollow); the shipped
 bank's scenarios are those in which the start has a finite distance
 (``scripts/build_planar_bank.py``), and :class:`dfgym.wrappers.PathShaping` shapes training
@@ -21,11 +21,11 @@ from scipy import ndimage, sparse
 from scipy.sparse import csgraph
 
 from dfgym._checks import integer, non_negative
-from dfgym.distances import capsules_distance
+from dfgym.distances import capsules_distance, checked_array
 from dfgym.planar_scenarios import LINK_HALF_WIDTH, LINK_LENGTH, Q_LIMITS, PlanarScenario, link_surface_distance
 
 PATH_GRID = 120
-"""Lattice points per joint of :class:`PathDistance` (cells of 0.05 rad)."""
+"""Lattice points per joint of :class:`PathDistance` (cells of about 0.05 rad)."""
 PATH_CLEARANCE = 0.01
 """Surface clearance (m) of the lattice's free configurations."""
 GOAL_CLEARANCE = 0.02
@@ -68,33 +68,36 @@ def free_lattice(obstacles, axes, clearance: float = PATH_CLEARANCE) -> np.ndarr
 
 
 class PathDistance:
-    """Shortest contact-free joint-space path length (rad) to the goal of ``scenario`` (module
-    docstring); ``distance(q)`` interpolates it bilinearly between lattice points.
+    """Shortest contact-free joint-space path length (rad) to the end-effector ``goal`` (x, y)
+    among the posts ``obstacles`` ((x, y, radius) each) (module docstring); ``distance(q)``
+    interpolates it bilinearly between lattice points. It does not depend on the start.
 
     Targets: the goal configurations clear by :data:`GOAL_CLEARANCE`. Lattice points in contact
-    take the value of their nearest free point; points from which no path leads to the goal
-    the largest finite value. ValueError if no goal configuration is a target.
+    take the value of their nearest free point (in radians); points from which no path leads
+    to the goal the largest finite value. ValueError naming the argument for a bad goal,
+    obstacles, grid or clearance, and if no goal configuration is a target.
     """
 
-    def __init__(self, scenario: PlanarScenario, grid: int = PATH_GRID, clearance: float = PATH_CLEARANCE) -> None:
-        if not isinstance(scenario, PlanarScenario):
-            raise ValueError(f"scenario must be a PlanarScenario, got {type(scenario).__name__}")
+    def __init__(self, goal, obstacles, grid: int = PATH_GRID, clearance: float = PATH_CLEARANCE) -> None:
+        goal, obstacles = checked_array("goal", goal, (2,)), checked_array("obstacles", obstacles, (-1, 3))
+        if (obstacles[:, 2] <= 0.0).any():
+            raise ValueError(f"obstacles: radii must be > 0, got {obstacles[:, 2]}")
         grid, clearance = integer("grid", grid, 2), non_negative("clearance", clearance)
         self.axes = [np.linspace(low, high, grid) for low, high in Q_LIMITS]
         self._low = [float(axis[0]) for axis in self.axes]
         self._step = [float(axis[1] - axis[0]) for axis in self.axes]
         self._last = [grid - 1, grid - 1]
-        free = free_lattice(scenario.obstacles, self.axes, clearance)
-        targets = [self._cell(q) for q in goal_configurations(scenario.goal)
-                   if link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE]
+        free = free_lattice(obstacles, self.axes, clearance)
+        targets = [self._cell(q) for q in goal_configurations(goal)
+                   if link_surface_distance(q, obstacles) > GOAL_CLEARANCE]
         targets = [i * grid + j for i, j in targets if free[i, j]]
         if not targets:
-            raise ValueError(f"scenario: no goal configuration of {scenario.goal} clears the posts by {GOAL_CLEARANCE} m")
+            raise ValueError(f"goal: no configuration reaching {tuple(goal)} clears the posts by {GOAL_CLEARANCE} m")
         lengths = csgraph.dijkstra(self._graph(free), directed=False, indices=targets, min_only=True).reshape(free.shape)
         self.reachable = np.isfinite(lengths)
         """Lattice points from which a contact-free path leads to the goal."""
         lengths[~self.reachable] = lengths[self.reachable].max()
-        nearest = ndimage.distance_transform_edt(~free, return_distances=False, return_indices=True)
+        nearest = ndimage.distance_transform_edt(~free, sampling=self._step, return_distances=False, return_indices=True)
         self.lengths = lengths[tuple(nearest)]
         """Path length (rad) at each lattice point, filled as the class docstring says."""
 
@@ -123,21 +126,31 @@ class PathDistance:
 
     def distance(self, q) -> float:
         """The path length (rad) at ``q``, bilinear between lattice points (clamped to the limits)."""
-        (u, i), (v, j) = (_lattice_coordinate(float(x), low, step, last)
+        if len(q) != 2 or not (math.isfinite(q[0]) and math.isfinite(q[1])):
+            raise ValueError(f"q must be 2 finite joint angles, got {q!r}")
+        (i, u), (j, v) = (_lattice_coordinate(float(x), low, step, last)
                           for x, low, step, last in zip(q, self._low, self._step, self._last))
         d = self.lengths
         return float((1 - u) * ((1 - v) * d[i, j] + v * d[i, j + 1]) + u * ((1 - v) * d[i + 1, j] + v * d[i + 1, j + 1]))
 
 
-def _lattice_coordinate(x: float, low: float, step: float, last: int) -> tuple[float, int]:
-    """The cell index of ``x`` on a lattice and the fraction of the cell (clamped to the lattice)."""
+def _lattice_coordinate(x: float, low: float, step: float, last: int) -> tuple[int, float]:
+    """The index of the lattice cell holding ``x`` and the fraction of the cell up to ``x``
+    (clamped to the lattice)."""
     u = min(max((x - low) / step, 0.0), float(last))
     i = min(int(u), last - 1)
-    return u - i, i
+    return i, u - i
+
+
+def path_distance(scenario: PlanarScenario) -> PathDistance:
+    """The :class:`PathDistance` of ``scenario``'s goal and posts at the default lattice, cached
+    per goal and posts (the bank's 250 scenarios fit; PlanarReach-v1's perturbed goals differ
+    at each reset, about 30 ms each)."""
+    if not isinstance(scenario, PlanarScenario):
+        raise ValueError(f"scenario must be a PlanarScenario, got {type(scenario).__name__}")
+    return _cached_path_distance(scenario.goal, scenario.obstacles)
 
 
 @functools.lru_cache(maxsize=256)
-def path_distance(scenario: PlanarScenario) -> PathDistance:
-    """The :class:`PathDistance` of ``scenario`` at the default lattice, cached (the bank's 250
-    scenarios fit; a lattice costs about 30 ms)."""
-    return PathDistance(scenario)
+def _cached_path_distance(goal: tuple, obstacles: tuple) -> PathDistance:
+    return PathDistance(goal, obstacles)

@@ -84,6 +84,10 @@ def config_path(env_id: str) -> Path:
     return Path(str(resources.files("dfgym.baselines"))) / "configs" / f"{env_id.split('/')[-1]}.toml"
 
 
+_SHAPING_KEYS = {"precision_shaping": ("scale", "tolerance"), "path_shaping": ("scale",)}
+"""The shaping tables of a recipe and their keys."""
+
+
 def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
     """Read the recipe of (``env_id``, ``algo``) from ``path`` (default: the shipped config).
 
@@ -154,10 +158,6 @@ def load_recipe(env_id: str, algo: str, path: Path | None = None) -> Recipe:
         except (TypeError, ValueError) as error:
             raise ValueError(f"config {path}: eval_env_kwargs {eval_env_kwargs!r}: {error}") from None
     return replace(recipe, eval_env_kwargs=eval_env_kwargs)
-
-
-_SHAPING_KEYS = {"precision_shaping": ("scale", "tolerance"), "path_shaping": ("scale",)}
-"""The shaping tables of a recipe and their keys."""
 
 
 def _read_config(path: Path) -> dict:

@@ -144,8 +144,9 @@ class PotentialShaping(gym.Wrapper):
     optimal policies unchanged; Phi is 0 after termination, kept at truncation (SB3 bootstraps
     there); ``info["shaping"]`` is the term added. Apply it where the agent decides (outside
     :class:`DecisionPeriod`), with the agent's discount ``gamma``. Training returns then include
-    the shaping: its discounted sum is -Phi(s_0) whatever the agent does, while its plain sum
-    also gains (1 - gamma) |Phi(s')| per decision (Phi <= 0).
+    the shaping: its discounted sum is -Phi(s_0) whatever the agent does (plus gamma^T Phi(s_T)
+    at a truncation), while its plain sum also gains (1 - gamma) |Phi(s')| per decision where
+    Phi <= 0, which is larger far from the goal. Stacked shapings add up in ``info["shaping"]``.
     """
 
     def __init__(self, env: gym.Env, gamma: float) -> None:
@@ -173,7 +174,7 @@ class PotentialShaping(gym.Wrapper):
         potential = 0.0 if terminated else self.potential(obs)
         shaping = self.gamma * potential - self._potential
         self._potential = potential
-        info["shaping"] = shaping
+        info["shaping"] = info.get("shaping", 0.0) + shaping
         return obs, reward + shaping, terminated, truncated, info
 
 
@@ -198,24 +199,25 @@ class PrecisionShaping(PotentialShaping):
 class PathShaping(PotentialShaping):
     """Potential-based shaping along the contact-free way on the planar arm among posts: Phi =
     -scale D(q), D the length (rad) of the shortest joint-space path to the episode's goal that
-    clears the posts (:class:`dfgym.planar_paths.PathDistance`, computed at each reset for the
-    episode's scenario, cached). Where the posts' hollow blocks the straight way, the dense
-    reward (10 per metre of end-effector progress, at most about 20 per radian) leads into it;
-    a scale above 20 makes the sum of both descend along the way around. Static posts only.
+    clears the posts (:class:`dfgym.planar_paths.PathDistance` of the episode's goal and posts,
+    :func:`dfgym.planar_paths.path_distance`). Where the posts' hollow blocks the straight way,
+    the dense reward (10 per metre of end-effector progress: at most 10 sqrt(5) = 22 per radian,
+    the arm stretched) leads into it; with a scale above 22 the sum of both descends along the
+    way around. Static posts only.
     """
 
     def __init__(self, env: gym.Env, scale: float, gamma: float) -> None:
-        from dfgym.planar_paths import path_distance  # scipy: imported where the shaping is used
-
         cell = getattr(env.unwrapped, "cell", None)
         if not isinstance(cell, PostsCell) or cell.moving:
             raise ValueError(f"PathShaping needs an env of the planar arm among static posts, got {env.spec.id if env.spec else env}")
         super().__init__(env, gamma)
         self.scale = positive("scale", scale)
-        self._path_distance, self._paths = path_distance, None
+        self._paths = None
 
     def begin_episode(self) -> None:
-        self._paths = self._path_distance(self.env.unwrapped.cell.episode)
+        from dfgym.planar_paths import path_distance  # on use: with scipy, a tenth of a second to import
+
+        self._paths = path_distance(self.env.unwrapped.cell.episode)
 
     def potential(self, obs) -> float:
         return -self.scale * self._paths.distance(obs["q"])

@@ -51,7 +51,7 @@ def main() -> None:
             invalid += 1
             continue
         try:
-            reachable = PathDistance(scenario).start_reachable(scenario.start_q)
+            reachable = PathDistance(scenario.goal, scenario.obstacles).start_reachable(scenario.start_q)
         except ValueError:  # no goal configuration clears the posts
             reachable = False
         if not reachable:

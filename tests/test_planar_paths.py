@@ -10,12 +10,19 @@ import pytest
 from scipy import ndimage
 
 import dfgym  # noqa: F401  (registers the envs)
-from dfgym.planar_paths import GOAL_CLEARANCE, PATH_CLEARANCE, PathDistance, free_lattice, goal_configurations
-from dfgym.planar_scenarios import NOMINAL_PLANAR, PlanarScenario, bank_scenarios, link_surface_distance
+from dfgym.planar_paths import (
+    GOAL_CLEARANCE,
+    PATH_CLEARANCE,
+    PathDistance,
+    free_lattice,
+    goal_configurations,
+    path_distance,
+)
+from dfgym.planar_scenarios import NOMINAL_PLANAR, bank_scenarios, link_surface_distance
 from dfgym.training import load_recipe
-from dfgym.wrappers import DecisionPeriod, PathShaping
+from dfgym.wrappers import DecisionPeriod, PathShaping, PrecisionShaping
 
-FAR_POST = PlanarScenario(start_q=(0.5, 1.0), goal=(0.0, 1.5), obstacles=((3.0, 3.0, 0.068),))
+FAR_GOAL, FAR_POSTS = (0.0, 1.5), ((3.0, 3.0, 0.068),)
 """A post the arm cannot reach: every configuration is free."""
 STEPS = [(di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
 
@@ -37,9 +44,9 @@ def test_goal_configurations_reach_the_goal():
 def test_without_posts_the_length_is_the_lattice_geodesic():
     """No configuration touches the far post: the length at each lattice point is the octile
     distance (diagonal steps, then straight ones) to the nearer goal configuration's point."""
-    paths = PathDistance(FAR_POST)
+    paths = PathDistance(FAR_GOAL, FAR_POSTS)
     h1, h2 = (axis[1] - axis[0] for axis in paths.axes)
-    targets = [_cell(paths, q) for q in goal_configurations(FAR_POST.goal)]
+    targets = [_cell(paths, q) for q in goal_configurations(FAR_GOAL)]
     assert paths.reachable.all()
     rng = np.random.default_rng(0)
     for i, j in rng.integers(0, len(paths.axes[0]), size=(200, 2)):
@@ -50,6 +57,9 @@ def test_without_posts_the_length_is_the_lattice_geodesic():
     # between lattice points: bilinear (the mean of a cell's corners at its centre)
     q = (paths.axes[0][10] + h1 / 2, paths.axes[1][20] + h2 / 2)
     assert paths.distance(q) == pytest.approx(paths.lengths[10:12, 20:22].mean(), rel=1e-12)
+    # beyond the joint limits: the value at the lattice's edge
+    assert paths.distance((4.0, -3.5)) == paths.lengths[-1, 0]
+    assert paths.distance((-4.0, 3.5)) == paths.lengths[0, -1]
 
 
 @pytest.mark.parametrize("index", [0, 57, 199])
@@ -60,7 +70,7 @@ def test_paths_in_the_bank_go_round_the_posts(index):
     are the start's connected component of free points (scipy.ndimage.label); the length is
     never below the straight joint-space line to the goal configurations."""
     scenario = bank_scenarios("train")[index]
-    paths = PathDistance(scenario)
+    paths = PathDistance(scenario.goal, scenario.obstacles)
     free = free_lattice(scenario.obstacles, paths.axes)
     h = [axis[1] - axis[0] for axis in paths.axes]
     cell = _cell(paths, scenario.start_q)
@@ -88,23 +98,39 @@ def test_paths_in_the_bank_go_round_the_posts(index):
 
 
 def test_points_in_contact_take_their_nearest_free_value():
-    paths = PathDistance(NOMINAL_PLANAR)
+    """Each lattice point in contact holds the length of a free point nearest to it in radians
+    (brute force over all free points; ties allowed)."""
+    paths = PathDistance(NOMINAL_PLANAR.goal, NOMINAL_PLANAR.obstacles)
     free = free_lattice(NOMINAL_PLANAR.obstacles, paths.axes)
-    assert not free.all()
-    values = {float(v) for v in paths.lengths[free]}
-    assert all(float(v) in values for v in paths.lengths[~free])
+    grid = np.stack(np.meshgrid(*paths.axes, indexing="ij"), axis=-1)
+    free_q, free_lengths = grid[free], paths.lengths[free]
+    contact = np.argwhere(~free)
+    assert len(contact) > 100
+    for i, j in contact[np.random.default_rng(0).choice(len(contact), 100, replace=False)]:
+        distances = np.linalg.norm(free_q - grid[i, j], axis=-1)
+        nearest = distances <= distances.min() * (1 + 1e-9)
+        assert paths.lengths[i, j] in set(free_lengths[nearest])
 
 
 def test_path_distance_refuses_bad_input():
-    with pytest.raises(ValueError, match="scenario"):
-        PathDistance((0.0, 1.0))
+    goal, posts = NOMINAL_PLANAR.goal, NOMINAL_PLANAR.obstacles
+    for args, name in [(((0.0,), posts), "goal"), (((math.nan, 1.0), posts), "goal"),
+                       ((goal, ((0.5, 0.5),)), "obstacles"), ((goal, ((0.5, 0.5, -0.1),)), "obstacles")]:
+        with pytest.raises(ValueError, match=name):
+            PathDistance(*args)
     with pytest.raises(ValueError, match="grid"):
-        PathDistance(NOMINAL_PLANAR, grid=1)
+        PathDistance(goal, posts, grid=1)
     with pytest.raises(ValueError, match="clearance"):
-        PathDistance(NOMINAL_PLANAR, clearance=-0.1)
+        PathDistance(goal, posts, clearance=-0.1)
     elbows = tuple((math.cos(q1), math.sin(q1), 0.05) for q1, _ in goal_configurations((0.0, 1.5)))
-    with pytest.raises(ValueError, match="goal configuration"):  # posts on both goal configurations' elbows
-        PathDistance(PlanarScenario(start_q=(-1.0, 1.0), goal=(0.0, 1.5), obstacles=elbows))
+    with pytest.raises(ValueError, match="goal"):  # posts on both goal configurations' elbows
+        PathDistance((0.0, 1.5), elbows)
+    paths = PathDistance(goal, posts)
+    for q in [(0.1,), (0.1, 0.2, 0.3), (math.nan, 0.0)]:
+        with pytest.raises(ValueError, match="q must"):
+            paths.distance(q)
+    with pytest.raises(ValueError, match="scenario"):
+        path_distance((goal, posts))
 
 
 def test_path_shaping_telescopes_to_the_path_length_change():
@@ -114,7 +140,7 @@ def test_path_shaping_telescopes_to_the_path_length_change():
         env = PathShaping(DecisionPeriod(gym.make("dfgym/PlanarRandom-v1"), 10), 30.0, gamma)
         for seed in (3, 4):
             obs, _ = env.reset(seed=seed)
-            paths = PathDistance(env.unwrapped.cell.episode)
+            paths = PathDistance(env.unwrapped.cell.episode.goal, env.unwrapped.cell.episode.obstacles)
             phi = lambda q: -30.0 * paths.distance(q)  # noqa: E731
             previous, start, total = phi(obs["q"]), phi(obs["q"]), 0.0
             rng = np.random.default_rng(seed)
@@ -128,13 +154,24 @@ def test_path_shaping_telescopes_to_the_path_length_change():
         env.close()
 
 
+def test_stacked_shapings_add_up():
+    inner = PrecisionShaping(DecisionPeriod(gym.make("dfgym/PlanarRandom-v1"), 10), 1.0, 0.02, 0.99)
+    env = PathShaping(inner, 30.0, 0.99)
+    env.reset(seed=0)
+    before = (inner._potential, env._potential)
+    _, _, _, _, info = env.step(np.array([0.5, -0.5]))
+    own = [0.99 * now - was for now, was in zip((inner._potential, env._potential), before)]
+    assert info["shaping"] == pytest.approx(sum(own), rel=1e-12)
+    env.close()
+
+
 def test_path_shaping_needs_static_posts_and_a_positive_scale(tmp_path):
-    with pytest.raises(ValueError, match="static posts"):
-        PathShaping(gym.make("dfgym/PlanarMoving-v1"), 30.0, 0.99)
-    with pytest.raises(ValueError, match="static posts"):
-        PathShaping(gym.make("dfgym/IRB140Reach-v1"), 30.0, 0.99)
-    with pytest.raises(ValueError, match="scale"):
-        PathShaping(gym.make("dfgym/PlanarReach-v1"), 0.0, 0.99)
+    for env_id, scale, match in [("dfgym/PlanarMoving-v1", 30.0, "static posts"),
+                                 ("dfgym/IRB140Reach-v1", 30.0, "static posts"), ("dfgym/PlanarReach-v1", 0.0, "scale")]:
+        env = gym.make(env_id)
+        with pytest.raises(ValueError, match=match):
+            PathShaping(env, scale, 0.99)
+        env.close()
     config = tmp_path / "recipe.toml"
     base = 'decision_period = 10\neval_episodes = 0\n[ppo]\nlearning_rate = 3e-4\n'
     config.write_text(base + '[path_shaping]\nscale = 25\n')
