@@ -485,7 +485,7 @@ def test_precision_shaping_at_the_end_of_an_episode_and_on_pose_goals(truncate):
 
 
 def test_the_agents_the_issue_asks_for_are_shipped():
-    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140", "sac-irb140", "sac-franka"}
+    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140", "sac-irb140", "sac-franka", "ppo-franka"}
 
 
 def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
