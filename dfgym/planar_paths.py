@@ -108,9 +108,8 @@ class PathDistance:
     def _graph(self, free: np.ndarray) -> sparse.csr_array:
         """The 8-connected lattice of the free points, edges weighted by their length (rad)."""
         index = np.arange(free.size).reshape(free.shape)
-        rows, cols, weights = [], [], []
+        (n1, n2), rows, cols, weights = free.shape, [], [], []
         for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-            n1, n2 = free.shape
             here = (slice(0, n1 - di), slice(max(0, -dj), n2 - max(0, dj)))
             there = (slice(di, n1), slice(max(0, dj), n2 - max(0, -dj)))
             both = free[here] & free[there]
