@@ -256,9 +256,10 @@ def train(
     torch.set_num_threads(1)  # small MLPs: threads only compete with the env processes
     limit = {} if recipe.train_episode_steps is None else {"max_episode_steps": recipe.train_episode_steps}
     vec_env = make_vec_env(
-        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef, recipe.goal_offset,
-                          recipe.velocity_target, recipe.precision_shaping, recipe.hyperparameters.get("gamma", 0.99),
-                          recipe.offset_scales, recipe.path_shaping, **limit),
+        functools.partial(make_agent_env, env_id, recipe.decision_period, cost_coef=cost_coef,
+                          goal_offset=recipe.goal_offset, velocity_target=recipe.velocity_target,
+                          precision_shaping=recipe.precision_shaping, path_shaping=recipe.path_shaping,
+                          gamma=recipe.hyperparameters.get("gamma", 0.99), offset_scales=recipe.offset_scales, **limit),
         n_envs=n_envs, seed=seed, monitor_dir=str(out / "monitor"),
         monitor_kwargs={"info_keywords": ("episode_cost", "is_success")},
         vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,

@@ -210,14 +210,14 @@ class PathShaping(PotentialShaping):
         cell = getattr(env.unwrapped, "cell", None)
         if not isinstance(cell, PostsCell) or cell.moving:
             raise ValueError(f"PathShaping needs an env of the planar arm among static posts, got {env.spec.id if env.spec else env}")
+        from dfgym.planar_paths import path_distance  # here, not at the top: with scipy, 0.1 s to import
+
         super().__init__(env, gamma)
         self.scale = positive("scale", scale)
-        self._paths = None
+        self._cell, self._path_distance, self._paths = cell, path_distance, None
 
     def begin_episode(self) -> None:
-        from dfgym.planar_paths import path_distance  # on use: with scipy, a tenth of a second to import
-
-        self._paths = path_distance(self.env.unwrapped.cell.episode)
+        self._paths = self._path_distance(self._cell.episode)
 
     def potential(self, obs) -> float:
         return -self.scale * self._paths.distance(obs["q"])
