@@ -112,6 +112,26 @@ def test_points_in_contact_take_their_nearest_free_value():
         assert paths.lengths[i, j] in set(free_lengths[nearest])
 
 
+def test_free_points_cut_off_from_the_goal_take_the_largest_finite_length():
+    """Bank scenario 2 of the train part, at a 60-point lattice, has free points in another
+    connected component than the goal's (scipy.ndimage.label): exactly those are unreachable,
+    hold the largest length of the reachable points, and say so through start_reachable."""
+    scenario = bank_scenarios("train")[2]
+    paths = PathDistance(scenario.goal, scenario.obstacles, grid=60)
+    free = free_lattice(scenario.obstacles, paths.axes)
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+    goal_labels = {labels[_cell(paths, q)] for q in goal_configurations(scenario.goal)} - {0}
+    cut_off = free & ~np.isin(labels, list(goal_labels))
+    assert cut_off.sum() > 100
+    assert np.array_equal(paths.reachable & free, free & ~cut_off)
+    largest = paths.lengths[paths.reachable].max()
+    assert np.all(paths.lengths[cut_off] == largest)
+    i, j = np.argwhere(cut_off)[0]
+    q = (paths.axes[0][i], paths.axes[1][j])
+    assert not paths.start_reachable(q)
+    assert paths.distance(q) == pytest.approx(largest, rel=1e-12)
+
+
 def test_path_distance_refuses_bad_input():
     goal, posts = NOMINAL_PLANAR.goal, NOMINAL_PLANAR.obstacles
     for args, name in [(((0.0,), posts), "goal"), (((math.nan, 1.0), posts), "goal"),
