@@ -485,7 +485,8 @@ def test_precision_shaping_at_the_end_of_an_episode_and_on_pose_goals(truncate):
 
 
 def test_the_agents_the_issue_asks_for_are_shipped():
-    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140", "sac-irb140", "sac-franka", "ppo-franka"}
+    assert set(SHIPPED) >= {"ppo-planar", "sac-planar", "ppo-lag-planar", "ppo-irb140", "ppo-lag-irb140", "sac-irb140",
+                            "sac-franka", "ppo-franka", "ppo-planar-random", "ppo-lag-planar-random"}
 
 
 def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
@@ -500,12 +501,14 @@ def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
     model = policy_specs.load_sb3(spec.path, spec.algo)
     env = make_agent_env(spec.env_id, run["decision_period"], goal_offset=run.get("goal_offset", False),
                          velocity_target=run.get("velocity_target"), offset_scales=run.get("offset_scales"))
-    obs, _ = env.reset(seed=10_000)
-    cost = 0.0
+    obs, info = env.reset(seed=10_000)
+    cost, at_reset = 0.0, info["min_distance"]
+    closest = at_reset
     for _ in range(decisions):
         action, _ = model.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)
         cost += info["cost"]
+        closest = min(closest, info["min_distance"])
         if terminated or truncated:
             break
     env.close()
@@ -514,7 +517,9 @@ def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
     assert result.metrics["success"] == float(info["is_success"])
     assert result.metrics["danger_field_integral"] == pytest.approx(cost, rel=1e-9)
     assert result.metrics["final_error"] == pytest.approx(info["task_error"], rel=1e-12)
-    assert result.metrics["min_distance"] == pytest.approx(min(result.series["min_distance"].min(), np.inf))
+    # the evaluation sees every control step (and the reset's state), the training stack every decision
+    assert result.metrics["min_distance"] == pytest.approx(min(result.series["min_distance"].min(), at_reset), rel=1e-12)
+    assert result.metrics["min_distance"] <= closest
 
 
 @pytest.mark.parametrize("name", SHIPPED)
