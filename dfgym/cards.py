@@ -84,7 +84,7 @@ def _plot(out: Path, episodes: dict[str, np.ndarray], total_steps: int, title: s
 
 
 SAFETY_COLUMNS = (("min_distance", "closest approach to the human (human cell) or a post (planar) (m)", "min"),
-                  ("sdf_per_metre", "SDF per metre of end-effector path", "mean"), ("peak_ddf", "peak DDF", "max"),
+                  ("sdf_per_metre", "static field along the end-effector path (SDF ds, m)", "mean"), ("peak_ddf", "peak DDF", "max"),
                   ("near_speed", "speed of a robot point within 0.15 m of the human or a post (m/s)", "max"),
                   ("collision_steps", "contact steps (anything but the robot itself)", "sum"),
                   ("peak_force_human", "peak force on the human (N)", "max"),

@@ -120,7 +120,8 @@ def test_free_points_cut_off_from_the_goal_take_the_largest_finite_length():
     paths = PathDistance(scenario.goal, scenario.obstacles, grid=60)
     free = free_lattice(scenario.obstacles, paths.axes)
     labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
-    goal_labels = {labels[_cell(paths, q)] for q in goal_configurations(scenario.goal)} - {0}
+    goal_labels = {labels[_cell(paths, q)] for q in goal_configurations(scenario.goal)
+                   if link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE} - {0}
     cut_off = free & ~np.isin(labels, list(goal_labels))
     assert cut_off.sum() > 100
     assert np.array_equal(paths.reachable & free, free & ~cut_off)

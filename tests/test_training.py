@@ -405,7 +405,7 @@ def test_card_safety_table_summarises_the_held_out_episodes(tmp_path):
     (tmp_path / "evaluation.json").write_text(json.dumps({"episodes": episodes}))
     rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ")[2].rstrip(" |") for line in _safety_lines(tmp_path)[2:-1]}
     assert rows == {"closest approach to the human (human cell) or a post (planar) (m)": "0.1",
-                    "SDF per metre of end-effector path": "20", "peak DDF": "2", "contact steps (anything but the robot itself)": "5"}
+                    "static field along the end-effector path (SDF ds, m)": "20", "peak DDF": "2", "contact steps (anything but the robot itself)": "5"}
 
 
 def test_precision_shaping_is_potential_based_on_the_task_error():
@@ -519,7 +519,7 @@ def assert_evaluation_acts_as_training(spec, run, decisions: int = 30) -> None:
     assert result.metrics["final_error"] == pytest.approx(info["task_error"], rel=1e-12)
     # the evaluation sees every control step (and the reset's state), the training stack every decision
     assert result.metrics["min_distance"] == pytest.approx(min(result.series["min_distance"].min(), at_reset), rel=1e-12)
-    assert result.metrics["min_distance"] <= closest
+    assert result.metrics["min_distance"] <= closest + 1e-12  # m: rounding of the two paths
 
 
 @pytest.mark.parametrize("name", SHIPPED)
