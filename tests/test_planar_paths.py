@@ -31,6 +31,13 @@ def _cell(paths, q):
     return tuple(int(np.abs(axis - x).argmin()) for axis, x in zip(paths.axes, q))
 
 
+def _target_cells(paths, scenario) -> set:
+    """Lattice cells of the goal configurations that clear the posts by GOAL_CLEARANCE (the
+    paths' targets)."""
+    return {_cell(paths, q) for q in goal_configurations(scenario.goal)
+            if link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE}
+
+
 def test_goal_configurations_reach_the_goal():
     for goal in [(0.0, 1.5), (-1.2, -0.7), NOMINAL_PLANAR.goal]:
         solutions = goal_configurations(goal)
@@ -75,8 +82,7 @@ def test_paths_in_the_bank_go_round_the_posts(index):
     h = [axis[1] - axis[0] for axis in paths.axes]
     cell = _cell(paths, scenario.start_q)
     assert paths.reachable[cell]
-    targets = {_cell(paths, q) for q in goal_configurations(scenario.goal)
-               if link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE}
+    targets = _target_cells(paths, scenario)
     for _ in range(10_000):
         if paths.lengths[cell] == 0.0:
             break
@@ -120,8 +126,7 @@ def test_free_points_cut_off_from_the_goal_take_the_largest_finite_length():
     paths = PathDistance(scenario.goal, scenario.obstacles, grid=60)
     free = free_lattice(scenario.obstacles, paths.axes)
     labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
-    goal_labels = {labels[_cell(paths, q)] for q in goal_configurations(scenario.goal)
-                   if link_surface_distance(q, scenario.obstacles) > GOAL_CLEARANCE} - {0}
+    goal_labels = {labels[cell] for cell in _target_cells(paths, scenario)} - {0}
     cut_off = free & ~np.isin(labels, list(goal_labels))
     assert cut_off.sum() > 100
     assert np.array_equal(paths.reachable & free, free & ~cut_off)
