@@ -1,0 +1,91 @@
+"""Ray against the local executor: the same sweep's episodes as Ray tasks and in ``--jobs`` processes.
+
+    python scripts/bench_ray.py [--rounds 3] [--jobs 2] [--episodes 10] [--max-steps N]
+
+The sweep of docs/evaluation.md (PlanarRandom-v1, passivity, eps = 0.05, 0.1, 0.2 x alpha = 1,
+5, 25, seeds 0..episodes-1: 9 points x 10 seeds by default) through ``dfgym.evaluation.run``,
+once with ``jobs`` local processes and once on a local Ray instance of ``jobs`` CPUs, the two
+alternated ``--rounds`` times (the machine's load drifts). Ray's start-up (``ray.init`` to the
+first task possible) is timed apart and left out of its episode time. Prints each round's
+times, the CPU time the workers' main threads spent in the episodes, the ratio (the local
+executor's time over Ray's: Ray's throughput relative to ``--jobs``; target of the scale-out
+issue >= 0.9) and the median ratio; and checks that both gave the same (deterministic) metrics.
+Needs ``pip install 'dfgym[ray]'``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import dfgym  # noqa: F401  (registers the envs)
+from dfgym import evaluation, sweep
+from dfgym.metrics import METRIC_NAMES
+from dfgym.policy_specs import parse_policy
+
+ENV_ID = "dfgym/PlanarRandom-v1"
+AXES = ("eps=0.05,0.1,0.2", "alpha=1,5,25")
+
+
+def sweep_tasks(episodes: int, max_steps: int | None) -> list[evaluation.EpisodeTask]:
+    spec = parse_policy("passivity")
+    values = sweep.points([sweep.parse_axis(text) for text in AXES])
+    env_side = sweep.env_keys(ENV_ID, values[0])
+    routed = [sweep.route(ENV_ID, spec, point, env_side) for point in values]
+    return sweep.tasks(ENV_ID, spec, routed, list(range(episodes)), max_steps)
+
+
+def timed_episode(task: evaluation.EpisodeTask) -> tuple[evaluation.EpisodeResult, float]:
+    """One episode and the CPU seconds its worker's main thread spent on it."""
+    start = time.thread_time()
+    result = evaluation.run_episode(task)
+    return result, time.thread_time() - start
+
+
+def timed_local(tasks, jobs: int) -> tuple[float, list]:
+    start = time.perf_counter()
+    results = evaluation.run(tasks, jobs=jobs, progress=False, episode=timed_episode)
+    return time.perf_counter() - start, results
+
+
+def timed_ray(tasks, jobs: int) -> tuple[float, float, list]:
+    """Start-up seconds, episode seconds and results on a local Ray instance of ``jobs`` CPUs."""
+    start = time.perf_counter()
+    with evaluation.ray_session("local", jobs):  # run() uses the open session
+        started = time.perf_counter()
+        results = evaluation.run(tasks, jobs=jobs, progress=False, ray_address="local", episode=timed_episode)
+        done = time.perf_counter()
+    return started - start, done - started, results
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Whether two episodes' deterministic metrics are equal, NaN (no value) equal to NaN."""
+    return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in METRIC_NAMES)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=3, help="alternated pairs of runs")
+    parser.add_argument("--jobs", type=int, default=2, help="local processes, and Ray's CPUs")
+    parser.add_argument("--episodes", type=int, default=10, help="seeds per sweep point")
+    parser.add_argument("--max-steps", type=int, default=None, help="cap each episode (default: the env's limit)")
+    args = parser.parse_args()
+    tasks = sweep_tasks(args.episodes, args.max_steps)
+    print(f"{len(tasks)} episodes ({ENV_ID}, passivity, {' x '.join(AXES)}), {args.jobs} jobs / Ray CPUs")
+    ratios = []
+    for r in range(args.rounds):
+        local, local_results = timed_local(tasks, args.jobs)
+        startup, ray_time, ray_results = timed_ray(tasks, args.jobs)
+        same = all(_same(a.metrics, b.metrics) for (a, _), (b, _) in zip(local_results, ray_results))
+        ratios.append(local / ray_time)
+        local_cpu, ray_cpu = (sum(cpu for _, cpu in results) for results in (local_results, ray_results))
+        print(f"round {r + 1}: --jobs {args.jobs} {local:6.1f} s, Ray {ray_time:6.1f} s (+ {startup:.1f} s start-up): "
+              f"{ratios[-1]:.2f}x; episodes' CPU (workers' main threads) {local_cpu:.1f} s against {ray_cpu:.1f} s; "
+              f"same metrics: {same}")
+    print(f"median: Ray at {statistics.median(ratios):.2f}x the throughput of --jobs {args.jobs} (target >= 0.9x)")
+
+
+if __name__ == "__main__":
+    main()
