@@ -1,15 +1,17 @@
 """Ray against the local executor: the same sweep's episodes as Ray tasks and in ``--jobs`` processes.
 
-    python scripts/bench_ray.py [--rounds 3] [--jobs 2] [--episodes 10] [--max-steps N]
+    python scripts/bench_ray.py [--rounds 2] [--jobs 2] [--episodes 10] [--max-steps N]
 
 The sweep of docs/evaluation.md (PlanarRandom-v1, passivity, eps = 0.05, 0.1, 0.2 x alpha = 1,
 5, 25, seeds 0..episodes-1: 9 points x 10 seeds by default) through ``dfgym.evaluation.run``,
-once with ``jobs`` local processes and once on a local Ray instance of ``jobs`` CPUs, the two
-alternated ``--rounds`` times (the machine's load drifts). Ray's start-up (``ray.init`` to the
-first task possible) is timed apart and left out of its episode time. Prints each round's
-times, the CPU time the workers' main threads spent in the episodes, the ratio (the local
-executor's time over Ray's: Ray's throughput relative to ``--jobs``; target of the scale-out
-issue >= 0.9) and the median ratio; and checks that both gave the same (deterministic) metrics.
+once with ``jobs`` local processes and once on a local Ray instance of ``jobs`` CPUs, for
+``--rounds`` rounds, the executor that runs first alternating (ABBA: the machine's load drifts).
+The local executor's time includes starting and stopping its processes; Ray's ``ray.init`` is
+timed apart and not counted, nor its shutdown (its workers, like the local processes, import
+dfgym within the counted time). Prints each round's times, the CPU time the
+workers' main threads spent in the episodes, the ratio (the local executor's time over Ray's:
+Ray's throughput relative to ``--jobs``; target of the scale-out issue >= 0.9) and the median
+ratio; and checks that both gave the same (deterministic) metrics (exit status 1 if not).
 Needs ``pip install 'dfgym[ray]'``.
 """
 
@@ -65,27 +67,44 @@ def _same(a: dict, b: dict) -> bool:
     return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in METRIC_NAMES)
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=3, help="alternated pairs of runs")
-    parser.add_argument("--jobs", type=int, default=2, help="local processes, and Ray's CPUs")
+    parser.add_argument("--rounds", type=int, default=2, help="rounds of one run each way (>= 1)")
+    parser.add_argument("--jobs", type=int, default=2, help="local processes, and Ray's CPUs (>= 2)")
     parser.add_argument("--episodes", type=int, default=10, help="seeds per sweep point")
     parser.add_argument("--max-steps", type=int, default=None, help="cap each episode (default: the env's limit)")
     args = parser.parse_args()
+    if args.rounds < 1:
+        parser.error(f"--rounds must be >= 1, got {args.rounds}")
+    if args.jobs < 2:  # --jobs 1 runs the episodes in this process, not in a worker
+        parser.error(f"--jobs must be >= 2, got {args.jobs}")
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        parser.error("Ray is not installed: pip install 'dfgym[ray]'")
     tasks = sweep_tasks(args.episodes, args.max_steps)
     print(f"{len(tasks)} episodes ({ENV_ID}, passivity, {' x '.join(AXES)}), {args.jobs} jobs / Ray CPUs")
-    ratios = []
+    ratios, all_same = [], True
     for r in range(args.rounds):
-        local, local_results = timed_local(tasks, args.jobs)
-        startup, ray_time, ray_results = timed_ray(tasks, args.jobs)
+        # ABBA: the executor that runs first alternates, so that a drift of the machine's speed
+        # over the rounds favours neither
+        if r % 2 == 0:
+            local, local_results = timed_local(tasks, args.jobs)
+            startup, ray_time, ray_results = timed_ray(tasks, args.jobs)
+        else:
+            startup, ray_time, ray_results = timed_ray(tasks, args.jobs)
+            local, local_results = timed_local(tasks, args.jobs)
         same = all(_same(a.metrics, b.metrics) for (a, _), (b, _) in zip(local_results, ray_results))
+        all_same &= same
         ratios.append(local / ray_time)
         local_cpu, ray_cpu = (sum(cpu for _, cpu in results) for results in (local_results, ray_results))
-        print(f"round {r + 1}: --jobs {args.jobs} {local:6.1f} s, Ray {ray_time:6.1f} s (+ {startup:.1f} s start-up): "
-              f"{ratios[-1]:.2f}x; episodes' CPU (workers' main threads) {local_cpu:.1f} s against {ray_cpu:.1f} s; "
-              f"same metrics: {same}")
+        first = "--jobs first" if r % 2 == 0 else "Ray first"
+        print(f"round {r + 1} ({first}): --jobs {args.jobs} {local:6.1f} s, Ray {ray_time:6.1f} s "
+              f"(+ {startup:.1f} s of ray.init, not counted): {ratios[-1]:.2f}x; episodes' CPU (workers' main "
+              f"threads) {local_cpu:.1f} s against {ray_cpu:.1f} s; same metrics: {same}")
     print(f"median: Ray at {statistics.median(ratios):.2f}x the throughput of --jobs {args.jobs} (target >= 0.9x)")
+    return 0 if all_same else 1
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
