@@ -8,11 +8,14 @@ once with ``jobs`` local processes and once on a local Ray instance of ``jobs`` 
 ``--rounds`` rounds, the executor that runs first alternating (ABBA: the machine's load drifts).
 The local executor's time includes starting and stopping its processes; Ray's ``ray.init`` is
 timed apart and not counted, nor its shutdown (its workers, like the local processes, import
-dfgym within the counted time). Prints each round's times, the CPU time the
-workers' main threads spent in the episodes, the ratio (the local executor's time over Ray's:
-Ray's throughput relative to ``--jobs``; target of the scale-out issue >= 0.9) and the median
-ratio; and checks that both gave the same (deterministic) metrics (exit status 1 if not).
-Needs ``pip install 'dfgym[ray]'``.
+dfgym within the counted time). Prints each round's times, the CPU time the workers' main
+threads spent in the episodes, the ratio (the local executor's time over Ray's: Ray's
+throughput relative to ``--jobs``; target of the scale-out issue >= 0.9), the ratio of the summed
+times over all rounds and the median of the rounds' ratios; and checks that both gave the same
+(deterministic) metrics (exit status 1 if not). Needs ``pip install 'dfgym[ray]'``. Ray opens
+network ports: run it in a private network namespace (README, Benchmarks), and from outside a
+checkout, since Ray's workers put the driver's working directory on their ``sys.path`` and may
+import a checkout's dfgym instead of the installed one.
 """
 
 from __future__ import annotations
@@ -84,7 +87,9 @@ def main() -> int:
         parser.error("Ray is not installed: pip install 'dfgym[ray]'")
     tasks = sweep_tasks(args.episodes, args.max_steps)
     print(f"{len(tasks)} episodes ({ENV_ID}, passivity, {' x '.join(AXES)}), {args.jobs} jobs / Ray CPUs")
-    ratios, all_same = [], True
+    if args.rounds % 2:
+        print(f"note: {args.rounds} rounds is not balanced (--jobs runs first in one round more than Ray)")
+    ratios, all_same, totals = [], True, [0.0, 0.0]
     for r in range(args.rounds):
         # ABBA: the executor that runs first alternates, so that a drift of the machine's speed
         # over the rounds favours neither
@@ -97,12 +102,15 @@ def main() -> int:
         same = all(_same(a.metrics, b.metrics) for (a, _), (b, _) in zip(local_results, ray_results))
         all_same &= same
         ratios.append(local / ray_time)
+        totals[0] += local
+        totals[1] += ray_time
         local_cpu, ray_cpu = (sum(cpu for _, cpu in results) for results in (local_results, ray_results))
         first = "--jobs first" if r % 2 == 0 else "Ray first"
         print(f"round {r + 1} ({first}): --jobs {args.jobs} {local:6.1f} s, Ray {ray_time:6.1f} s "
               f"(+ {startup:.1f} s of ray.init, not counted): {ratios[-1]:.2f}x; episodes' CPU (workers' main "
               f"threads) {local_cpu:.1f} s against {ray_cpu:.1f} s; same metrics: {same}")
-    print(f"median: Ray at {statistics.median(ratios):.2f}x the throughput of --jobs {args.jobs} (target >= 0.9x)")
+    print(f"Ray at {totals[0] / totals[1]:.2f}x the throughput of --jobs {args.jobs} over all rounds (summed times; "
+          f"median of the rounds' ratios {statistics.median(ratios):.2f}x; target >= 0.9x)")
     return 0 if all_same else 1
 
 
