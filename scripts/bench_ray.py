@@ -21,7 +21,6 @@ import a checkout's dfgym instead of the installed one.
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import time
 
@@ -65,9 +64,9 @@ def timed_ray(tasks, jobs: int) -> tuple[float, float, list]:
     return started - start, done - started, results
 
 
-def _same(a: dict, b: dict) -> bool:
-    """Whether two episodes' deterministic metrics are equal, NaN (no value) equal to NaN."""
-    return all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in METRIC_NAMES)
+def _row(result: evaluation.EpisodeResult) -> list[str]:
+    """The episode's deterministic metrics as ``episodes.csv`` writes them (repr, NaN as nan)."""
+    return [repr(float(result.metrics[k])) for k in METRIC_NAMES]
 
 
 def main() -> int:
@@ -89,7 +88,7 @@ def main() -> int:
     print(f"{len(tasks)} episodes ({ENV_ID}, passivity, {' x '.join(AXES)}), {args.jobs} jobs / Ray CPUs")
     if args.rounds % 2:
         print(f"note: {args.rounds} rounds is not balanced (--jobs runs first in one round more than Ray)")
-    ratios, all_same, totals = [], True, [0.0, 0.0]
+    local_times, ray_times, all_same = [], [], True
     for r in range(args.rounds):
         # ABBA: the executor that runs first alternates, so that a drift of the machine's speed
         # over the rounds favours neither
@@ -99,18 +98,18 @@ def main() -> int:
         else:
             startup, ray_time, ray_results = timed_ray(tasks, args.jobs)
             local, local_results = timed_local(tasks, args.jobs)
-        same = all(_same(a.metrics, b.metrics) for (a, _), (b, _) in zip(local_results, ray_results))
+        same = [_row(a) for a, _ in local_results] == [_row(b) for b, _ in ray_results]
         all_same &= same
-        ratios.append(local / ray_time)
-        totals[0] += local
-        totals[1] += ray_time
+        local_times.append(local)
+        ray_times.append(ray_time)
         local_cpu, ray_cpu = (sum(cpu for _, cpu in results) for results in (local_results, ray_results))
         first = "--jobs first" if r % 2 == 0 else "Ray first"
         print(f"round {r + 1} ({first}): --jobs {args.jobs} {local:6.1f} s, Ray {ray_time:6.1f} s "
-              f"(+ {startup:.1f} s of ray.init, not counted): {ratios[-1]:.2f}x; episodes' CPU (workers' main "
+              f"(+ {startup:.1f} s of ray.init, not counted): {local / ray_time:.2f}x; episodes' CPU (workers' main "
               f"threads) {local_cpu:.1f} s against {ray_cpu:.1f} s; same metrics: {same}")
-    print(f"Ray at {totals[0] / totals[1]:.2f}x the throughput of --jobs {args.jobs} over all rounds (summed times; "
-          f"median of the rounds' ratios {statistics.median(ratios):.2f}x; target >= 0.9x)")
+    ratios = [a / b for a, b in zip(local_times, ray_times)]
+    print(f"Ray at {sum(local_times) / sum(ray_times):.2f}x the throughput of --jobs {args.jobs} over all rounds "
+          f"(summed times; median of the rounds' ratios {statistics.median(ratios):.2f}x; target >= 0.9x)")
     return 0 if all_same else 1
 
 
