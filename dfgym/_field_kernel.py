@@ -227,14 +227,21 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
     # The map about sv only for kinks within _NEAR_KINK segments: a wider or farther one (a link
     # in near translation, |w| ~ 0) needs no map, and s = sv + width_v sinh t would lose s to rounding.
     if plain > CHEAP_NODES and not corner and math.hypot(sv - 0.5, width_v) < _NEAR_KINK:
-        _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
         cuts[3], cuts[5] = math.asinh(-sv / width_v), math.asinh((1.0 - sv) / width_v)
         n_mapped = 2 if cuts[3] < 0.0 < cuts[5] else 1
         cuts[4] = 0.0 if n_mapped == 2 else cuts[5]
-        mapped = _MAPPED_COST
+        # A lower bound of the map's nodes, from its growth alone (_growth_need >= sqrt(DIGITS c),
+        # as cosh r - 1 >= r^2 / 2): where it is no fewer than the plain pieces', they win
+        # without the map's singularities computed.
+        least = _MAPPED_COST
         for p in range(n_mapped):
-            orders[2 + p] = _piece_order(taus, count - 1 if cancels else count, cuts[3 + p], cuts[4 + p], 0, growth)
-            mapped += ORDERS[orders[2 + p]]
+            least += ORDERS[_order(np.inf, math.sqrt(DIGITS * 0.5 * growth * (cuts[4 + p] - cuts[3 + p])))]
+        if plain > FAR_NODES or least < plain:
+            _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
+            mapped = _MAPPED_COST
+            for p in range(n_mapped):
+                orders[2 + p] = _piece_order(taus, count - 1 if cancels else count, cuts[3 + p], cuts[4 + p], 0, growth)
+                mapped += ORDERS[orders[2 + p]]
     if plain <= min(FAR_NODES, mapped):
         for p in range(n_plain):
             total = _add(total, _nodes(pair, 0.0, 1.0, cuts[p], cuts[p + 1], orders[p], False, grades[p]))
