@@ -162,30 +162,14 @@ def field_of(params: DangerFieldParams, kin, qd, points) -> DangerFieldResult:
     loops: the wire model's shapes are trusted (its arrays already have the kernels' layout);
     ``qd`` (n,) and ``points`` (m, 3) are taken as float arrays. A wrong shape or a NaN/inf
     raises the ValueError of :func:`danger_field`, naming the argument.
-
-    The same ``kin`` (object), params, qd and points (bit for bit) as the latest call return
-    its result again, not recomputed: within one env step the env and the controller read the
-    same state. Its arrays are read-only.
     """
-    global _latest
     qd, points = _as_float_array("qd", qd), _as_float_array("points", points)
-    key = qd.tobytes() + points.tobytes()
-    latest = _latest
-    if latest is not None and latest[0] is kin and latest[2] == key and latest[1] == params:
-        return latest[3]
     m, n = (points.shape[0] if points.ndim else 0), kin.ja.shape[-1]
-    field = DangerFieldResult(np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n)))
+    sdf, ddf, grad_sdf, ddf_dqd = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
     if qd.shape != (n,) or points.ndim != 2 or points.shape[1] != 3 or not math.isfinite(
-            field_into(params, kin.a, kin.b, kin.ja, kin.jb, qd, points, *field)):
+            field_into(params, kin.a, kin.b, kin.ja, kin.jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)):
         return danger_field(params, kin.a, kin.b, kin.ja, kin.jb, qd, points)  # raises the right error
-    for x in field:
-        x.flags.writeable = False
-    _latest = kin, params, key, field
-    return field
-
-
-_latest: tuple | None = None
-"""(kin, params, qd and points bytes, result) of the latest :func:`field_of` call."""
+    return DangerFieldResult(sdf, ddf, grad_sdf, ddf_dqd)
 
 
 _ARGS = ("a", "b", "ja", "jb", "qd", "points")

@@ -43,7 +43,7 @@ from gymnasium.utils import EzPickle
 from dfgym._jit import njit
 from dfgym.cells import CELLS, make_cell
 from dfgym.cells.base import CONTACT_KINDS
-from dfgym.danger_field import DangerFieldParams, field_of
+from dfgym.danger_field import DangerFieldParams, field_into, field_of
 from dfgym.distances import capsules_distance
 from dfgym.envs.contract import EnvContract
 from dfgym.models import load_robot
@@ -167,6 +167,7 @@ class DangerFieldEnv(gym.Env, EzPickle):
         self._has_wrench = self.arm.has_sensor
         if self._has_wrench:
             obs["wrench"] = spaces.Box(-WRENCH_RANGE, WRENCH_RANGE, dtype=np.float64)
+        self._field_gradients = np.empty((m, n)), np.empty((m, n))
         # farther than this from the cell's surfaces, the robot cannot touch them in one control step
         surface_reach = model.reach + float(model.link_radii.max())  # of any point of the links' capsules
         self._contact_reach = CONTACT_MARGIN + (joint_speed * surface_reach + CELL_SPEED_BOUND) * self.control_dt
@@ -245,8 +246,11 @@ class DangerFieldEnv(gym.Env, EzPickle):
 
     def _observation(self, q, qd, kin, error: float, success: bool, clipped: int):
         points, points_vel = self._points
-        field = field_of(self.danger_field_params, kin, qd, points)  # a controller's command at obs reuses it
-        sdf, ddf = field.sdf.copy(), field.ddf.copy()
+        m = len(points)
+        sdf, ddf = np.empty(m), np.empty(m)  # the gradients go to scratch arrays
+        if not math.isfinite(field_into(self.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, points,
+                                        sdf, ddf, *self._field_gradients)):
+            field_of(self.danger_field_params, kin, qd, points)  # raises the error naming the input
         obs = {
             "q": q, "qd": qd, "goal": self.task.goal_observation(),
             "points": points.copy(), "points_vel": points_vel.copy(), "sdf": sdf, "ddf": ddf,

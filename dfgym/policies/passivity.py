@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from dfgym._checks import boolean, non_negative
+from dfgym._field_kernel import field_one
 from dfgym._jit import njit
-from dfgym.danger_field import _as_float_array, field_of
+from dfgym.danger_field import _as_float_array
 from dfgym.gains import FieldGain
 from dfgym.policies.base import Policy, check_gain, spec_default
 
@@ -66,8 +67,10 @@ class PassivityController(Policy):
         out = self._compensated(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
         steer, dissipation = np.zeros(self.n), -(self.k_d @ qd)
         if len(points):
-            field = field_of(self.danger_field_params, kin, qd, points)  # the env's, at its own observation
-            _add_safety_terms(*field, qd, *_factor(self.alpha), *_factor(self.beta), steer, dissipation)
+            p = self.danger_field_params
+            _add_safety_terms(p.eps, p.lambda1, p.lambda2, p.lambda3, kin.a, kin.b, kin.ja, kin.jb, qd,
+                              _as_float_array("points", points), *_factor(self.alpha), *_factor(self.beta),
+                              steer, dissipation)
         if self.control_dt is None or self.control_mode == "torque":
             return out + steer + dissipation
         _add_held(qd, steer, dissipation, self.control_dt, out)
@@ -80,13 +83,16 @@ def _factor(gain) -> tuple[float, bool]:
 
 
 @njit
-def _add_safety_terms(sdf, ddf, grad_sdf, ddf_dqd, qd, alpha, alpha_per_sdf, beta, beta_per_ddf,
-                      steer, dissipation) -> None:
+def _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
+                      alpha, alpha_per_sdf, beta, beta_per_ddf, steer, dissipation) -> None:
     """steer += -alpha P(qd) grad SDF^T, dissipation += -beta dDF/dqd^T (eq 9, eq 20), with
-    P(qd) = |qd|^2 I - qd qd^T, from the danger field (eq 1-5) at the points (``field_of``),
-    its gradients summed over the points; alpha (beta) is multiplied by the total
+    P(qd) = |qd|^2 I - qd qd^T, the danger field (eq 1-5) of the wire model (a, b, ja, jb) at
+    ``points``, its gradients summed over the points; alpha (beta) is multiplied by the total
     SDF (DDF) where ``alpha_per_sdf`` (``beta_per_ddf``): section 6's alpha = 0.5 SDF, beta = 0.5 DDF."""
-    m, n = grad_sdf.shape[0], qd.shape[0]
+    m, n = points.shape[0], qd.shape[0]
+    sdf, ddf = np.full(m, np.nan), np.full(m, np.nan)  # NaN stays if the kernel refuses the sizes
+    grad_sdf, ddf_dqd = np.full((m, n), np.nan), np.full((m, n), np.nan)
+    field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)
     if alpha_per_sdf:
         alpha *= sdf.sum()
     if beta_per_ddf:
