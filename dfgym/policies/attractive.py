@@ -36,32 +36,16 @@ class AttractiveTerm(NamedTuple):
 
 
 def attractive(kin: KinematicsResult, goal: np.ndarray, k_p: float, k_o: float, zeta: float) -> AttractiveTerm:
-    """U and -(grad U)^T of eq 18-19 for a goal of size 2, 3 or 7 (see the module docstring).
-
-    The same ``kin`` (object), goal (bit for bit) and gains as the latest call return its
-    result again (read-only arrays): the controller's command and the recorder's storage
-    function read the same state."""
-    global _latest
-    goal = np.array(goal, dtype=np.float64)  # C-contiguous and writeable: one compiled signature
-    key = (goal.tobytes(), k_p, k_o, zeta)
-    latest = _latest
-    if latest is not None and latest[0] is kin and latest[1] == key:
-        return latest[2]
+    """U and -(grad U)^T of eq 18-19 for a goal of size 2, 3 or 7 (see the module docstring)."""
     size = goal.shape[0]
     minus_gradient, e_p = np.empty(kin.ee_jacobian.shape[1]), np.empty(min(size, 3))
+    goal = np.array(goal, dtype=np.float64)  # C-contiguous and writeable: one compiled signature
     if size == 7:
         potential = _pose_terms(kin.ee_position, kin.ee_rotation, goal, kin.ee_jacobian, k_p, k_o, zeta,
                                 minus_gradient, e_p)
     else:
         potential = _point_terms(kin.ee_position, goal, kin.ee_jacobian, k_p, zeta, minus_gradient, e_p)
-    minus_gradient.flags.writeable = e_p.flags.writeable = False
-    term = AttractiveTerm(potential, minus_gradient, e_p)
-    _latest = kin, key, term
-    return term
-
-
-_latest: tuple | None = None
-"""(kin, (goal bytes, gains), result) of the latest :func:`attractive` call."""
+    return AttractiveTerm(potential, minus_gradient, e_p)
 
 
 @njit
