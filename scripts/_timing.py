@@ -1,4 +1,4 @@
-"""Shared timing helper of the benchmark scripts."""
+"""Shared timing helpers of the benchmark scripts."""
 
 from __future__ import annotations
 
@@ -9,3 +9,18 @@ import timeit
 def median_seconds(stmt, number: int, repeat: int) -> float:
     """Median over ``repeat`` timings of the time per call of ``stmt`` (``number`` calls each)."""
     return statistics.median(timeit.repeat(stmt, number=number, repeat=repeat)) / number
+
+
+def paired_seconds(stmt, baseline, rounds: int) -> tuple[float, float, float]:
+    """Medians over ``rounds`` of the seconds of ``stmt()`` and of ``baseline()`` and of their
+    per-round ratio, each round timing the baseline and then ``stmt`` back to back: on a
+    shared machine, whose slow and fast spells last minutes, both then run in the same spell."""
+    pairs = []
+    for _ in range(rounds):
+        start = timeit.default_timer()
+        baseline()
+        middle = timeit.default_timer()
+        stmt()
+        pairs.append((timeit.default_timer() - middle, middle - start))
+    return (statistics.median(s for s, _ in pairs), statistics.median(b for _, b in pairs),
+            statistics.median(s / b for s, b in pairs))

@@ -8,7 +8,9 @@ human points of IRB140Cycle-v1 under the passivity controller while the human wo
 the robot), through ``danger_field`` and through ``field_into``. Baselines: one raw
 ``p.stepSimulation`` of the IRB-140 world after reset (the robot at home, the human away: the
 cheapest step, target at most 1.0 x) and at the same states as the danger-field inputs (median
-over them of the first 20 steps from each restored state).
+over them of the first 20 steps from each restored state). The ratios to the step after reset
+are medians over rounds that time 2000 such steps and then the calls back to back (this
+machine's slow and fast spells last minutes: a baseline timed once can fall in another).
 Batched: planar-arm configurations per second (2 segments x 6 points; target 100,000/s on one
 core), with 1 and 2 numba threads. The NumPy implementation this kernel replaced (read from
 git, commit ``OLD_COMMIT``) is timed too when the script runs in a checkout. Compile time:
@@ -30,7 +32,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 import pybullet as p
-from _timing import median_seconds
+from _timing import median_seconds, paired_seconds
 
 import dfgym  # noqa: F401  (registers the envs)
 from dfgym.danger_field import danger_field, field_into
@@ -69,13 +71,18 @@ def old_implementation():
 
 
 def irb140_inputs(n_samples: int = 20):
-    """Step time (s) after reset and at the sample states, and (params, kinematics, qd, points)
-    while the human is near."""
+    """The IRB-140 world (open), a function running 2000 raw steps from the state just after
+    reset, the step time (s) at the sample states, and (params, kinematics, qd, points) while
+    the human is near."""
     env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave").unwrapped
     obs, _ = env.reset(seed=0)
-    client = env.world.id
-    step = median_seconds(lambda: p.stepSimulation(physicsClientId=client), 2000, 7)
-    obs, _ = env.reset(seed=0)  # the baseline's steps moved the world
+    client, after_reset = env.world.id, env.world.save_state()
+
+    def steps_after_reset() -> None:
+        env.world.restore_state(after_reset)
+        for _ in range(2000):
+            p.stepSimulation(physicsClientId=client)
+
     policy = PassivityController.from_env(env)
     samples, states = [], []
     for k in range(8500):  # the human walks in at about 7 s and works beside the table
@@ -90,9 +97,7 @@ def irb140_inputs(n_samples: int = 20):
         env.world.restore_state(state)
         at_samples.append(median_seconds(lambda: (env.world.restore_state(state), p.stepSimulation(physicsClientId=client)), 20, 7))
     restore = median_seconds(lambda: env.world.restore_state(states[0]), 20, 7)
-    params = env.danger_field_params
-    env.close()
-    return step, float(np.median(at_samples)) - restore, params, samples
+    return env, steps_after_reset, float(np.median(at_samples)) - restore, env.danger_field_params, samples
 
 
 def compile_seconds() -> tuple[float, float]:
@@ -115,17 +120,23 @@ def main() -> None:
     rng = np.random.default_rng(0)
     old = old_implementation()
 
-    step, step_near, params, samples = irb140_inputs()
+    env, steps_after_reset, step_near, params, samples = irb140_inputs()
     m, n = len(samples[0][2]), len(samples[0][1])
     outputs = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
     prepared = [[np.ascontiguousarray(x, dtype=np.float64) for x in (k.a, k.b, k.ja, k.jb, qd, pts)] for k, qd, pts in samples]
 
-    def per_sample(call) -> float:
-        return median_seconds(lambda: [call(*s) for s in samples], 100, args.repeat) / len(samples)
+    def versus_step(call, inputs) -> tuple[float, float, float]:
+        """Seconds per call (100 passes over ``inputs``) and per raw step after reset, in rounds
+        that time 2000 such steps and then the calls back to back; and the rounds' median ratio."""
+        seconds, step_seconds, ratio = paired_seconds(lambda: [call(*x) for _ in range(100) for x in inputs],
+                                                      steps_after_reset, args.repeat)
+        calls = 100 * len(inputs)
+        return seconds / calls, step_seconds / 2000, ratio * 2000 / calls
 
-    single = per_sample(lambda k, qd, pts: danger_field(params, k.a, k.b, k.ja, k.jb, qd, pts))
-    low_level = median_seconds(lambda: [field_into(params, *x, *outputs) for x in prepared], 100, args.repeat) / len(samples)
+    single, step, single_ratio = versus_step(lambda k, qd, pts: danger_field(params, k.a, k.b, k.ja, k.jb, qd, pts), samples)
+    low_level, _, low_level_ratio = versus_step(lambda *x: field_into(params, *x, *outputs), prepared)
 
+    env.close()
     planar = load_robot("planar2dof")
     n_configs = 20000
     qs = rng.uniform(planar.q_lower, planar.q_upper, size=(n_configs, 2))
@@ -140,14 +151,15 @@ def main() -> None:
         rates[count] = n_configs / median_seconds(lambda: danger_field(params, *ab, qds, obstacles), 1, args.repeat)
     numba.set_num_threads(threads)
 
-    print(f"danger_field, medians of {args.repeat} timings")
+    print(f"danger_field, medians of {args.repeat} timings (the single calls' ratios: of rounds paired with the raw step)")
     print(f"IRB-140, 5 segments x 6 human points x 6 joints, {len(samples)} configurations with the human near (eps {params.eps:g}):")
     print(f"  baseline, one p.stepSimulation of the IRB-140 world: {step * 1e6:8.1f} us after reset, {step_near * 1e6:.1f} us at the same states")
-    print(f"  danger_field (Pinocchio's arrays):                   {single * 1e6:8.1f} us   {single / step:5.2f} x the step after reset (target <= 1.0), {single / step_near:.2f} x at the same states")
-    print(f"  field_into (prepared arrays, preallocated outputs):  {low_level * 1e6:8.1f} us   {low_level / step:5.2f} x the step after reset, {low_level / step_near:.2f} x at the same states")
+    print(f"  danger_field (Pinocchio's arrays):                   {single * 1e6:8.1f} us   {single_ratio:5.2f} x the step after reset (target <= 1.0), {single / step_near:.2f} x at the same states")
+    print(f"  field_into (prepared arrays, preallocated outputs):  {low_level * 1e6:8.1f} us   {low_level_ratio:5.2f} x the step after reset, {low_level / step_near:.2f} x at the same states")
     if old is not None:
         old_params = old.DangerFieldParams(params.eps, params.lambda1, params.lambda2, params.lambda3)
-        numpy_single = per_sample(lambda k, qd, pts: old.danger_field(old_params, k.a, k.b, k.ja, k.jb, qd, pts))
+        numpy_single = median_seconds(lambda: [old.danger_field(old_params, k.a, k.b, k.ja, k.jb, qd, pts) for k, qd, pts in samples],
+                                      1, args.repeat) / len(samples)
         print(f"  NumPy implementation of {OLD_COMMIT}:                  {numpy_single * 1e6:8.1f} us   {numpy_single / step:5.2f} x the step ({numpy_single / single:.1f} x danger_field)")
     print("batched, planar arm, 2 segments x 6 points (target 100,000/s on one core):")
     for count, rate in rates.items():
