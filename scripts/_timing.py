@@ -11,10 +11,10 @@ def median_seconds(stmt, number: int, repeat: int) -> float:
     return statistics.median(timeit.repeat(stmt, number=number, repeat=repeat)) / number
 
 
-def paired_seconds(stmt, baseline, rounds: int) -> tuple[float, float, float]:
-    """Medians over ``rounds`` of the seconds of ``stmt()`` and of ``baseline()`` and of their
-    per-round ratio, each round timing the baseline and then ``stmt`` back to back: on a
-    shared machine, whose slow and fast spells last minutes, both then run in the same spell."""
+def paired_seconds(stmt, baseline, rounds: int) -> list[tuple[float, float]]:
+    """(seconds of ``stmt()``, seconds of ``baseline()``) of each of ``rounds`` rounds, which time
+    the baseline and then ``stmt`` back to back: on a shared machine, whose slow and fast spells
+    last minutes, both then run in the same spell (take the median of the rounds' ratios)."""
     pairs = []
     for _ in range(rounds):
         start = timeit.default_timer()
@@ -22,5 +22,4 @@ def paired_seconds(stmt, baseline, rounds: int) -> tuple[float, float, float]:
         middle = timeit.default_timer()
         stmt()
         pairs.append((timeit.default_timer() - middle, middle - start))
-    return (statistics.median(s for s, _ in pairs), statistics.median(b for _, b in pairs),
-            statistics.median(s / b for s, b in pairs))
+    return pairs

@@ -8,7 +8,7 @@ human points of IRB140Cycle-v1 under the passivity controller while the human wo
 the robot), through ``danger_field`` and through ``field_into``. Baselines: one raw
 ``p.stepSimulation`` of the IRB-140 world after reset (the robot at home, the human away: the
 cheapest step, target at most 1.0 x) and at the same states as the danger-field inputs (median
-over them of the first 20 steps from each restored state). The ratios to the step after reset
+over them of the first 20 steps from each restored state and its joint references). The ratios to the step after reset
 are medians over rounds that time 2000 such steps and then the calls back to back (this
 machine's slow and fast spells last minutes: a baseline timed once can fall in another).
 Batched: planar-arm configurations per second (2 segments x 6 points; target 100,000/s on one
@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -76,10 +77,20 @@ def irb140_inputs(n_samples: int = 20):
     the human is near."""
     env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave").unwrapped
     obs, _ = env.reset(seed=0)
-    client, after_reset = env.world.id, env.world.save_state()
+    client = env.world.id
+
+    def saved():
+        """The world's state and the joint references (which a saved state leaves out)."""
+        return env.world.save_state(), env.arm.q_ref.copy(), env.arm.qd_ref.copy()
+
+    def restore(state) -> None:
+        env.world.restore_state(state[0])
+        env.arm.apply_reference(state[1], state[2])
+
+    after_reset = saved()
 
     def steps_after_reset() -> None:
-        env.world.restore_state(after_reset)
+        restore(after_reset)
         for _ in range(2000):
             p.stepSimulation(physicsClientId=client)
 
@@ -89,15 +100,14 @@ def irb140_inputs(n_samples: int = 20):
         obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
         if k >= 1750 and k % 300 == 0 and len(samples) < n_samples:
             samples.append((env.robot_model.kinematics(obs["q"]), obs["qd"].copy(), obs["points"].copy()))
-            states.append(env.world.save_state())
+            states.append(saved())
         if terminated or truncated:
             break
     at_samples = []
     for state in states:
-        env.world.restore_state(state)
-        at_samples.append(median_seconds(lambda: (env.world.restore_state(state), p.stepSimulation(physicsClientId=client)), 20, 7))
-    restore = median_seconds(lambda: env.world.restore_state(states[0]), 20, 7)
-    return env, steps_after_reset, float(np.median(at_samples)) - restore, env.danger_field_params, samples
+        at_samples.append(median_seconds(lambda: (restore(state), p.stepSimulation(physicsClientId=client)), 20, 7))
+    restore_time = median_seconds(lambda: restore(states[0]), 20, 7)
+    return env, steps_after_reset, float(np.median(at_samples)) - restore_time, env.danger_field_params, samples
 
 
 def compile_seconds() -> tuple[float, float]:
@@ -114,7 +124,7 @@ def compile_seconds() -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=7, help="timings (the median is shown)")
+    parser.add_argument("--repeat", type=int, default=7, help="timings, paired rounds for the ratios to the step after reset (medians shown)")
     parser.add_argument("--no-compile", action="store_true", help="skip the compile-time subprocesses")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
@@ -128,10 +138,10 @@ def main() -> None:
     def versus_step(call, inputs) -> tuple[float, float, float]:
         """Seconds per call (100 passes over ``inputs``) and per raw step after reset, in rounds
         that time 2000 such steps and then the calls back to back; and the rounds' median ratio."""
-        seconds, step_seconds, ratio = paired_seconds(lambda: [call(*x) for _ in range(100) for x in inputs],
-                                                      steps_after_reset, args.repeat)
+        rounds = paired_seconds(lambda: [call(*x) for _ in range(100) for x in inputs], steps_after_reset, args.repeat)
         calls = 100 * len(inputs)
-        return seconds / calls, step_seconds / 2000, ratio * 2000 / calls
+        return (statistics.median(s for s, _ in rounds) / calls, statistics.median(b for _, b in rounds) / 2000,
+                statistics.median(s / calls / (b / 2000) for s, b in rounds))
 
     single, step, single_ratio = versus_step(lambda k, qd, pts: danger_field(params, k.a, k.b, k.ja, k.jb, qd, pts), samples)
     low_level, _, low_level_ratio = versus_step(lambda *x: field_into(params, *x, *outputs), prepared)
@@ -151,7 +161,7 @@ def main() -> None:
         rates[count] = n_configs / median_seconds(lambda: danger_field(params, *ab, qds, obstacles), 1, args.repeat)
     numba.set_num_threads(threads)
 
-    print(f"danger_field, medians of {args.repeat} timings (the single calls' ratios: of rounds paired with the raw step)")
+    print(f"danger_field, medians of {args.repeat} timings (the ratios to the step after reset: of rounds paired with it)")
     print(f"IRB-140, 5 segments x 6 human points x 6 joints, {len(samples)} configurations with the human near (eps {params.eps:g}):")
     print(f"  baseline, one p.stepSimulation of the IRB-140 world: {step * 1e6:8.1f} us after reset, {step_near * 1e6:.1f} us at the same states")
     print(f"  danger_field (Pinocchio's arrays):                   {single * 1e6:8.1f} us   {single_ratio:5.2f} x the step after reset (target <= 1.0), {single / step_near:.2f} x at the same states")
@@ -159,7 +169,7 @@ def main() -> None:
     if old is not None:
         old_params = old.DangerFieldParams(params.eps, params.lambda1, params.lambda2, params.lambda3)
         numpy_single = median_seconds(lambda: [old.danger_field(old_params, k.a, k.b, k.ja, k.jb, qd, pts) for k, qd, pts in samples],
-                                      1, args.repeat) / len(samples)
+                                      100, args.repeat) / len(samples)
         print(f"  NumPy implementation of {OLD_COMMIT}:                  {numpy_single * 1e6:8.1f} us   {numpy_single / step:5.2f} x the step ({numpy_single / single:.1f} x danger_field)")
     print("batched, planar arm, 2 segments x 6 points (target 100,000/s on one core):")
     for count, rate in rates.items():

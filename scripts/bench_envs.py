@@ -8,7 +8,8 @@ real-time factor (targets, issue 12: IRB140Cycle-v1 >= 1.0x, PlanarReach-v1 >= 2
 the ratio of one env.step to the raw ``stepSimulation`` calls it drives (the env's own client
 and bodies). Each of ``--repeat`` rounds times PandaReach-v3 and then the env back to back,
 and the ratio shown is the median of the rounds' ratios (this machine's slow and fast spells
-last minutes: a baseline timed once at the start can fall in another). panda-gym is a
+last minutes: a baseline timed once at the start can fall in another); the raw physics column
+is timed apart. panda-gym is a
 benchmark-only install (``pip install panda-gym``); without it the Panda columns stay empty.
 Then the time of each part of one step (``--parts``), measured by calling the env's own pieces
 on its last state.
@@ -17,6 +18,7 @@ on its last state.
 from __future__ import annotations
 
 import argparse
+import statistics
 
 import gymnasium as gym
 import numpy as np
@@ -93,11 +95,11 @@ def main() -> None:
             seconds = median_seconds(run, 1, args.repeat) / args.steps
             versus, panda_rt = f"{'-':>9s}", f"{'-':>11s}"
         else:
-            total, panda_total, ratio = paired_seconds(run, panda_run, args.repeat)
-            seconds = total / args.steps
-            # the real-time factors' ratio, (dt steps / t) / (panda_dt n / t_panda), from the rounds' t / t_panda
-            versus = f"{env.control_dt / panda[1] * args.steps / (args.steps // 4) / ratio:8.2f}x"
-            panda_rt = f"{panda[1] * (args.steps // 4) / panda_total:11.1f}"
+            rounds = paired_seconds(run, panda_run, args.repeat)
+            seconds = statistics.median(t for t, _ in rounds) / args.steps
+            panda_rtfs = [panda[1] * (args.steps // 4) / t_panda for _, t_panda in rounds]
+            versus = f"{statistics.median(env.control_dt * args.steps / t / r for (t, _), r in zip(rounds, panda_rtfs)):8.2f}x"
+            panda_rt = f"{statistics.median(panda_rtfs):11.1f}"
         cid = env.world.id
         raw = median_seconds(lambda: p.stepSimulation(physicsClientId=cid), 2000, args.repeat) * env.substeps
         rtf = env.control_dt / seconds

@@ -9,8 +9,8 @@ planar arm (torque, eq 9) on a PlanarReach-v1 observation (3 post points): media
 The calls alternate between two consecutive observations, so that every call computes the
 kinematics (``RobotModel.kinematics`` returns its previous result for the same q, as after
 ``env.step``: the "kinematics cached" row). Each row's ratio is the median over ``--repeat``
-rounds that time the raw step and then the row back to back (this machine's slow and fast
-spells last minutes: a baseline timed once can fall in another).
+rounds that time 2000 raw steps (from one saved state) and then the row back to back (this
+machine's slow and fast spells last minutes: a baseline timed once can fall in another).
 Target (issue 12): passivity ``command`` on the IRB-140 <= 2.0x that step.
 """
 
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import statistics
 import timeit
 
 import gymnasium as gym
@@ -29,22 +30,41 @@ import dfgym  # noqa: F401  (registers the ids)
 from dfgym.danger_field import danger_field
 from dfgym.policies import make_policy
 
+RAW_STEPS = 2000
+"""Raw steps per round of the baseline."""
 
-def versus_raw(stmt, raw, number: int, repeat: int) -> tuple[float, float]:
-    """Microseconds per call of ``stmt`` and the median ratio to one call of ``raw`` over
-    ``repeat`` paired rounds of ``number`` calls each."""
-    seconds, _, ratio = paired_seconds(lambda: timeit.timeit(stmt, number=number),
-                                       lambda: timeit.timeit(raw, number=number), repeat)
-    return seconds / number * 1e6, ratio
+
+class RawStep:
+    """The baseline: raw ``stepSimulation`` calls of ``env``'s world, each round from the same
+    saved state and joint references (a saved PyBullet state leaves the references out)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        u = env.unwrapped
+        self._world, self._arm = u.world, u.arm
+        self._state, self._references = u.world.save_state(), (u.arm.q_ref.copy(), u.arm.qd_ref.copy())
+        self._timer = timeit.Timer(lambda cid=u.world.id: pybullet.stepSimulation(physicsClientId=cid))
+
+    def round(self) -> None:
+        """Restore the state, then RAW_STEPS raw steps."""
+        self._world.restore_state(self._state)
+        self._arm.apply_reference(*self._references)
+        self._timer.timeit(RAW_STEPS)
+
+    def versus(self, stmt, number: int, repeat: int) -> tuple[float, float]:
+        """Microseconds per call of ``stmt`` and the median over ``repeat`` rounds (a baseline
+        round, then ``number`` calls of ``stmt``) of its ratio to one raw step."""
+        timer = timeit.Timer(stmt)
+        rounds = paired_seconds(lambda: timer.timeit(number), self.round, repeat)
+        return (statistics.median(s for s, _ in rounds) / number * 1e6,
+                statistics.median(s / number / (b / RAW_STEPS) for s, b in rounds))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=7, help="paired rounds (the raw step, then the row); medians shown")
+    parser.add_argument("--repeat", type=int, default=7, help="paired rounds (the raw steps, then the row); medians shown")
     args = parser.parse_args()
-    number = 2000
-    rows = []
-    for env_id in ("dfgym/IRB140Cycle-v1", "dfgym/PlanarReach-v1"):
+    number, rows, raw = 2000, [], None
+    for env_id in ("dfgym/IRB140Cycle-v1", "dfgym/PlanarReach-v1"):  # the IRB-140 first: the baseline
         env = gym.make(env_id)
         u = env.unwrapped
         obs, _ = env.reset(seed=0)
@@ -53,29 +73,26 @@ def main() -> None:
             obs = env.step(passivity.predict(obs)[0])[0]
         pair = itertools.cycle((obs, env.step(passivity.predict(obs)[0])[0]))  # a new q every call
         name = env_id.split("/")[1]
-        if env_id.startswith("dfgym/IRB140"):
-            irb = env  # stays open: its world is the baseline of every row
-
-            def raw_step(cid=u.world.id) -> None:
-                pybullet.stepSimulation(physicsClientId=cid)
-
+        if raw is None:
+            irb, raw = env, RawStep(env)  # the IRB-140 world stays open for every row
+            cid = u.world.id
             rows.append((f"{name} raw stepSimulation (the baseline, against itself)",
-                         *versus_raw(raw_step, raw_step, number, args.repeat)))
+                         *raw.versus(lambda: pybullet.stepSimulation(physicsClientId=cid), number, args.repeat)))
             kin = u.robot_model.kinematics(obs["q"])
-            rows.append((f"{name} RobotModel.kinematics", *versus_raw(lambda: u.robot_model.kinematics(next(pair)["q"]), raw_step, number, args.repeat)))
-            rows.append((f"{name} danger_field, 6 points", *versus_raw(
+            rows.append((f"{name} RobotModel.kinematics", *raw.versus(lambda: u.robot_model.kinematics(next(pair)["q"]), number, args.repeat)))
+            rows.append((f"{name} danger_field, 6 points", *raw.versus(
                 lambda: danger_field(u.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, obs["qd"], obs["points"]),
-                raw_step, number, args.repeat)))
+                number, args.repeat)))
         for policy_name in ("passivity", "firas", "pd"):
             policy = make_policy(policy_name, env)
-            rows.append((f"{name} {type(policy).__name__}.command", *versus_raw(lambda: policy.command(next(pair)), raw_step, number, args.repeat)))
+            rows.append((f"{name} {type(policy).__name__}.command", *raw.versus(lambda: policy.command(next(pair)), number, args.repeat)))
             if policy_name == "passivity":
                 rows.append((f"{name} {type(policy).__name__}.command, kinematics cached",
-                             *versus_raw(lambda: policy.command(obs), raw_step, number, args.repeat)))
+                             *raw.versus(lambda: policy.command(obs), number, args.repeat)))
         if env is not irb:
             env.close()
     batch = {k: np.repeat(np.asarray(v)[None], 64, axis=0) for k, v in obs.items()}
-    us, ratio = versus_raw(lambda: passivity.predict(batch), raw_step, 50, args.repeat)
+    us, ratio = raw.versus(lambda: passivity.predict(batch), 50, args.repeat)
     rows.append(("PlanarReach-v1 PassivityController.predict, batch of 64 (per obs)", us / 64, ratio / 64))
     irb.close()
     width = max(len(name) for name, _, _ in rows)

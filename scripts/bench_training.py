@@ -6,9 +6,9 @@ The same PPO set-up everywhere (MlpPolicy 64x64, n_steps 1024 per env, batch 256
 one torch thread, CPU), 1 env and 2 SubprocVecEnv. dfgym envs run in the training wrappers of
 ``dfgym train`` at a 40 ms decision period (``DecisionPeriod(env, 10)``), the control rate of
 PandaReach-v3 (25 Hz, 20 physics substeps). fps = agent steps per wall second of
-``model.learn`` (rollouts and updates), median of ``--repeat`` runs; each run trains on
-PandaReach-v3 and then on every env back to back (seed = the run's index), and a ratio is the
-median of the runs' ratios (this machine's slow and fast spells last minutes). Targets (issue
+``model.learn`` (rollouts and updates). Each of ``--repeat`` rounds trains on PandaReach-v3
+and then on every env back to back (seed = the round's index); fps and ratios are medians over
+the rounds (this machine's slow and fast spells last minutes). Targets (issue
 12): PlanarReach-v1 >= 1.5x and IRB140Reach-v1 >= 1.0x PandaReach-v3's with as many envs,
 measured in the same run. panda-gym is a
 benchmark-only dependency (``pip install panda-gym``); without it only the dfgym figures print.
@@ -146,7 +146,7 @@ def main() -> None:
                 ratio = f"   {versus[name]:.2f}x PandaReach-v3: the ceiling of any env"
             print(f"{name.split('/')[-1]:22s} {n_envs} env(s): {median[name]:7.0f} fps{ratio}")
         if have_panda and n_envs == 1:
-            budget = 1.0 / (1.5 * median["PandaReach-v3"]) - 1.0 / median["no-op env"]  # SB3's time plus the env's
+            budget = 1.0 / (1.5 * median["PandaReach-v3"]) - 1.0 / median["no-op env"]  # one process: SB3's time plus the env's
             print(f"time per decision left to an env at 1.5x PandaReach-v3 (1 env): {budget * 1e6:.0f} us")
     for env_id in ("dfgym/PlanarReach-v1", "dfgym/IRB140Reach-v1"):
         decision, field = decision_time(env_id)
