@@ -230,13 +230,16 @@ def _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, ta
         cuts[3], cuts[5] = math.asinh(-sv / width_v), math.asinh((1.0 - sv) / width_v)
         n_mapped = 2 if cuts[3] < 0.0 < cuts[5] else 1
         cuts[4] = 0.0 if n_mapped == 2 else cuts[5]
-        # A lower bound of the map's nodes, from its growth alone (_growth_need >= sqrt(DIGITS c),
-        # as cosh r - 1 >= r^2 / 2): where it is no fewer than the plain pieces', they win
-        # without the map's singularities computed.
+        # A lower bound of the map's cost (its nodes plus _MAPPED_COST) from its growth alone:
+        # _growth_need >= DIGITS / r + c r / 4 >= sqrt(DIGITS c) as cosh r - 1 >= r^2 / 2 (growth
+        # > 0: lambda2 >= 2), and _order never falls with more singularities or a larger least
+        # order. Where it reaches the plain pieces' (of at most FAR_NODES), or exceeds the single
+        # map's limit, the choice below is made without the map's singularities computed.
         least = _MAPPED_COST
         for p in range(n_mapped):
             least += ORDERS[_order(np.inf, math.sqrt(DIGITS * 0.5 * growth * (cuts[4 + p] - cuts[3 + p])))]
-        if plain > FAR_NODES or least < plain:
+        map_can_win = least < plain if plain <= FAR_NODES else least <= FAR_NODES + _MAPPED_COST
+        if map_can_win:
             _map_taus(sing, count - 1 if cancels else count, sv, width_v, taus)
             mapped = _MAPPED_COST
             for p in range(n_mapped):
