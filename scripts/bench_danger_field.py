@@ -8,9 +8,10 @@ human points of IRB140Cycle-v1 under the passivity controller while the human wo
 the robot), through ``danger_field`` and through ``field_into``. Baselines: one raw
 ``p.stepSimulation`` of the IRB-140 world after reset (the robot at home, the human away: the
 cheapest step, target at most 1.0 x) and at the same states as the danger-field inputs (median
-over them of the first 20 steps from each restored state and its joint references). The ratios to the step after reset
-are medians over rounds that time 2000 such steps and then the calls back to back (this
-machine's slow and fast spells last minutes: a baseline timed once can fall in another).
+over them of the first 20 steps from each restored state and its joint references). The
+ratios to the step after reset are medians over rounds that time 2000 such steps and then the
+calls back to back (this machine's slow and fast spells last minutes: a baseline timed once
+can fall in another).
 Batched: planar-arm configurations per second (2 segments x 6 points; target 100,000/s on one
 core), with 1 and 2 numba threads. The NumPy implementation this kernel replaced (read from
 git, commit ``OLD_COMMIT``) is timed too when the script runs in a checkout. Compile time:
