@@ -116,6 +116,11 @@ def _csv_value(x) -> str:
     return repr(float(x)) if isinstance(x, float) else str(x)
 
 
+def episode_row(result: EpisodeResult) -> list[str]:
+    """``result``'s row of episodes.csv: env, policy, seed and the METRIC_NAMES (floats by repr)."""
+    return [result.env_id, result.policy, str(result.seed), *(_csv_value(result.metrics[m]) for m in METRIC_NAMES)]
+
+
 def write_files(out: Path, results: Sequence[EpisodeResult], summary, notes: Sequence[str],
                 command: str = "dfgym eval") -> list[Path]:
     """episodes.csv, aggregate.csv, results.json (reproducible), timing.csv, table.md, plots, and
@@ -126,8 +131,7 @@ def write_files(out: Path, results: Sequence[EpisodeResult], summary, notes: Seq
     with path.open("w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["env", "policy", "seed", *METRIC_NAMES])
-        for r in results:
-            w.writerow([r.env_id, r.policy, r.seed, *(_csv_value(r.metrics[m]) for m in METRIC_NAMES)])
+        w.writerows(episode_row(r) for r in results)
     written.append(path)
     path = out / "aggregate.csv"
     with path.open("w", newline="") as f:

@@ -23,3 +23,20 @@ def paired_seconds(stmt, baseline, rounds: int) -> list[tuple[float, float]]:
         stmt()
         pairs.append((timeit.default_timer() - middle, middle - start))
     return pairs
+
+
+class Snapshot:
+    """A dfgym env's world at one moment, to restore before timing raw physics steps from it:
+    its PyBullet state and, on position-controlled arms, the joint references, which a saved
+    PyBullet state leaves out (without them the restored arm is driven towards the latest ones)."""
+
+    def __init__(self, env) -> None:
+        u = env.unwrapped
+        self._world, self._arm = u.world, u.arm
+        self._state = u.world.save_state()
+        self._references = (u.arm.q_ref.copy(), u.arm.qd_ref.copy()) if u.arm.control_mode == "position" else None
+
+    def restore(self) -> None:
+        self._world.restore_state(self._state)
+        if self._references is not None:
+            self._arm.apply_reference(*self._references)

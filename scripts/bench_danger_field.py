@@ -34,7 +34,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 import pybullet as p
-from _timing import median_seconds, paired_seconds
+from _timing import Snapshot, median_seconds, paired_seconds
 
 import dfgym  # noqa: F401  (registers the envs)
 from dfgym.danger_field import danger_field, field_into
@@ -79,19 +79,10 @@ def irb140_inputs(n_samples: int = 20):
     env = gym.make("dfgym/IRB140Cycle-v1", human_script="walk_in_and_leave").unwrapped
     obs, _ = env.reset(seed=0)
     client = env.world.id
-
-    def saved():
-        """The world's state and the joint references (which a saved state leaves out)."""
-        return env.world.save_state(), env.arm.q_ref.copy(), env.arm.qd_ref.copy()
-
-    def restore(state) -> None:
-        env.world.restore_state(state[0])
-        env.arm.apply_reference(state[1], state[2])
-
-    after_reset = saved()
+    after_reset = Snapshot(env)
 
     def steps_after_reset() -> None:
-        restore(after_reset)
+        after_reset.restore()
         for _ in range(2000):
             p.stepSimulation(physicsClientId=client)
 
@@ -101,13 +92,13 @@ def irb140_inputs(n_samples: int = 20):
         obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
         if k >= 1750 and k % 300 == 0 and len(samples) < n_samples:
             samples.append((env.robot_model.kinematics(obs["q"]), obs["qd"].copy(), obs["points"].copy()))
-            states.append(saved())
+            states.append(Snapshot(env))
         if terminated or truncated:
             break
     at_samples = []
     for state in states:
-        at_samples.append(median_seconds(lambda: (restore(state), p.stepSimulation(physicsClientId=client)), 20, 7))
-    restore_time = median_seconds(lambda: restore(states[0]), 20, 7)
+        at_samples.append(median_seconds(lambda: (state.restore(), p.stepSimulation(physicsClientId=client)), 20, 7))
+    restore_time = median_seconds(states[0].restore, 20, 7)
     return env, steps_after_reset, float(np.median(at_samples)) - restore_time, env.danger_field_params, samples
 
 

@@ -24,7 +24,7 @@ import timeit
 import gymnasium as gym
 import numpy as np
 import pybullet
-from _timing import paired_seconds
+from _timing import Snapshot, paired_seconds
 
 import dfgym  # noqa: F401  (registers the ids)
 from dfgym.danger_field import danger_field
@@ -36,18 +36,15 @@ RAW_STEPS = 2000
 
 class RawStep:
     """The baseline: raw ``stepSimulation`` calls of ``env``'s world, each round from the same
-    saved state and joint references (a saved PyBullet state leaves the references out)."""
+    moment (:class:`_timing.Snapshot`)."""
 
     def __init__(self, env: gym.Env) -> None:
-        u = env.unwrapped
-        self._world, self._arm = u.world, u.arm
-        self._state, self._references = u.world.save_state(), (u.arm.q_ref.copy(), u.arm.qd_ref.copy())
-        self._timer = timeit.Timer(lambda cid=u.world.id: pybullet.stepSimulation(physicsClientId=cid))
+        self._snapshot = Snapshot(env)
+        self._timer = timeit.Timer(lambda cid=env.unwrapped.world.id: pybullet.stepSimulation(physicsClientId=cid))
 
     def round(self) -> None:
-        """Restore the state, then RAW_STEPS raw steps."""
-        self._world.restore_state(self._state)
-        self._arm.apply_reference(*self._references)
+        """Restore the snapshot, then RAW_STEPS raw steps."""
+        self._snapshot.restore()
         self._timer.timeit(RAW_STEPS)
 
     def versus(self, stmt, number: int, repeat: int) -> tuple[float, float]:

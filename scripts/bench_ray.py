@@ -26,8 +26,8 @@ import time
 
 import dfgym  # noqa: F401  (registers the envs)
 from dfgym import evaluation, sweep
-from dfgym.metrics import METRIC_NAMES
 from dfgym.policy_specs import parse_policy
+from dfgym.report import episode_row
 
 ENV_ID = "dfgym/PlanarRandom-v1"
 AXES = ("eps=0.05,0.1,0.2", "alpha=1,5,25")
@@ -64,11 +64,6 @@ def timed_ray(tasks, jobs: int) -> tuple[float, float, list]:
     return started - start, done - started, results
 
 
-def _row(result: evaluation.EpisodeResult) -> list[str]:
-    """The episode's deterministic metrics as ``episodes.csv`` writes them (repr, NaN as nan)."""
-    return [repr(float(result.metrics[k])) for k in METRIC_NAMES]
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=2, help="rounds of one run each way (>= 1)")
@@ -98,7 +93,7 @@ def main() -> int:
         else:
             startup, ray_time, ray_results = timed_ray(tasks, args.jobs)
             local, local_results = timed_local(tasks, args.jobs)
-        same = [_row(a) for a, _ in local_results] == [_row(b) for b, _ in ray_results]
+        same = [episode_row(a) for a, _ in local_results] == [episode_row(b) for b, _ in ray_results]
         all_same &= same
         local_times.append(local)
         ray_times.append(ray_time)
