@@ -8,14 +8,14 @@ import numpy as np
 import dfgym
 from dfgym.danger_field import DangerFieldParams, danger_field
 from dfgym.models import load_robot
-from dfgym.policies import make_policy
+from dfgym.policies import POLICY_NAMES, make_policy
 
 
 def run_every_kernel(steps: int) -> None:
-    """``steps`` steps of every env under the passivity controller and FIRAS, and one batched field."""
+    """``steps`` steps of every env under each built-in controller, and one batched field."""
     for env_id in dfgym.ENV_IDS:
         env = gym.make(env_id)
-        for name in ("passivity", "firas"):
+        for name in POLICY_NAMES:
             obs, _ = env.reset(seed=0)
             policy = make_policy(name, env)
             for _ in range(steps):

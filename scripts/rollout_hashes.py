@@ -1,8 +1,9 @@
 """A hash of seeded rollouts of every id, to show that a refactor left behaviour bit-identical.
 
-    python scripts/rollout_hashes.py [--steps N] [--episodes 2]
+    python scripts/rollout_hashes.py [--steps N] [--episodes 2] [--drivers random passivity]
 
-Per id and driver (seeded uniform random actions, and the passivity controller): SHA-256 of
+Per id and driver (seeded uniform random actions, or a built-in controller: by default the
+passivity controller): SHA-256 of
 the observation and action spaces' bounds and of every observation, reward, termination flag
 and info value of ``--episodes`` episodes from seeds 0, 1, ... (full length, or at most
 ``--steps`` steps each). Run it on the old tree and on the new one
@@ -18,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 import dfgym
-from dfgym.policies import make_policy
+from dfgym.policies import POLICY_NAMES, make_policy
 
 
 def _feed(digest, value) -> None:
@@ -33,7 +34,7 @@ def _feed(digest, value) -> None:
 def rollout_hash(env_id: str, driver: str, episodes: int, steps: int) -> tuple[str, int]:
     """Hex digest of the rollouts and the number of steps they took."""
     env = gym.make(env_id) if steps is None else gym.make(env_id, max_episode_steps=steps)
-    policy = make_policy("passivity", env) if driver == "passivity" else None
+    policy = None if driver == "random" else make_policy(driver, env)
     digest, taken = hashlib.sha256(), 0
     for space in (*env.observation_space.spaces.values(), env.action_space):
         for bound in (space.low, space.high):
@@ -57,9 +58,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=None, help="largest episode length (default: the id's own)")
     parser.add_argument("--episodes", type=int, default=2, help="episodes per id and driver")
+    parser.add_argument("--drivers", nargs="+", default=["random", "passivity"], choices=["random", *POLICY_NAMES],
+                        help="random actions and/or built-in controllers")
     args = parser.parse_args()
     for env_id in dfgym.ENV_IDS:
-        for driver in ("random", "passivity"):
+        for driver in args.drivers:
             digest, taken = rollout_hash(env_id, driver, args.episodes, args.steps)
             print(f"{env_id:24s} {driver:10s} {taken:6d} steps  {digest}")
 

@@ -19,7 +19,7 @@ from numba.core.registry import CPUDispatcher
 import dfgym
 from dfgym.policies import make_policy
 
-# One episode piece of every env under its reference controller and FIRAS, and the batched field.
+# One episode piece of every env under each built-in controller, and the batched field.
 _WORKLOAD = "import dfgym\nfrom dfgym._warmup import run_every_kernel\nrun_every_kernel(5)\n"
 
 

@@ -37,15 +37,21 @@ class AttractiveTerm(NamedTuple):
 
 def attractive(kin: KinematicsResult, goal: np.ndarray, k_p: float, k_o: float, zeta: float) -> AttractiveTerm:
     """U and -(grad U)^T of eq 18-19 for a goal of size 2, 3 or 7 (see the module docstring)."""
-    size = goal.shape[0]
-    minus_gradient, e_p = np.empty(kin.ee_jacobian.shape[1]), np.empty(min(size, 3))
+    minus_gradient, e_p = np.empty(kin.ee_jacobian.shape[1]), np.empty(min(goal.shape[0], 3))
     goal = np.array(goal, dtype=np.float64)  # C-contiguous and writeable: one compiled signature
-    if size == 7:
-        potential = _pose_terms(kin.ee_position, kin.ee_rotation, goal, kin.ee_jacobian, k_p, k_o, zeta,
+    potential = attractive_into(kin.ee_position, kin.ee_rotation, kin.ee_jacobian, goal, k_p, k_o, zeta,
                                 minus_gradient, e_p)
-    else:
-        potential = _point_terms(kin.ee_position, goal, kin.ee_jacobian, k_p, zeta, minus_gradient, e_p)
     return AttractiveTerm(potential, minus_gradient, e_p)
+
+
+@njit
+def attractive_into(position, rotation, jac, goal, k_p, k_o, zeta, minus_gradient, e_p) -> float:
+    """U (eq 18) at the end-effector pose (``position``, ``rotation``, geometric Jacobian
+    ``jac``), with -(grad U)^T (eq 19) into ``minus_gradient`` (n,) and the position error
+    into ``e_p``, for a goal of size 2, 3 or 7 (module docstring): the compiled controllers' entry."""
+    if goal.shape[0] == 7:
+        return _pose_terms(position, rotation, goal, jac, k_p, k_o, zeta, minus_gradient, e_p)
+    return _point_terms(position, goal, jac, k_p, zeta, minus_gradient, e_p)
 
 
 @njit

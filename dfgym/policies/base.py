@@ -19,10 +19,11 @@ import math
 import numpy as np
 
 from dfgym._checks import positive
-from dfgym.danger_field import DangerFieldParams
+from dfgym._jit import njit
+from dfgym.danger_field import DangerFieldParams, _as_float_array
 from dfgym.gains import FieldGain, limit_key
 from dfgym.models import KinematicsResult, RobotModel
-from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive
+from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive, attractive_into
 from dfgym.robots import CONTROL_MODES, ROBOTS
 
 
@@ -40,7 +41,7 @@ def damping_matrix(k_d, n: int) -> np.ndarray:
         raise ValueError(f"k_d must be a scalar, shape ({n},) or ({n}, {n}), got shape {k.shape}")
     if not np.isfinite(k).all() or not np.allclose(k, k.T) or np.linalg.eigvalsh(k).min() <= 0.0:
         raise ValueError("k_d must be symmetric positive definite (K_D = K_D^T > 0 in eq 9)")
-    return k
+    return np.array(k, order="C")  # a new C-contiguous array: the compiled laws' layout
 
 
 def spec_default(robot_name: str, name: str):
@@ -130,6 +131,7 @@ class Policy:
         # the observation keys this policy reads
         self._keys = ("q", "qd", "goal") + (("points",) if self.uses_points else ()) + (
             ("wrench",) if self.uses_wrench and control_mode == "acceleration" else ())
+        self._labels = tuple((key, f"obs[{key!r}]") for key in self._keys)
 
     def paper_default(self, name: str, value):
         """``value``, or the robot spec's default of parameter ``name`` if it is None."""
@@ -151,18 +153,16 @@ class Policy:
         """The observation keys this policy reads, as float arrays, and whether they are batched.
 
         Raises ValueError naming the key for a missing key or a wrong shape. Finiteness is
-        checked once, on the result (:meth:`_finite`).
+        checked once, on the result (:meth:`_finite`). The arrays are C-contiguous and
+        writeable float64, the one layout the compiled laws take (copied only where needed).
         """
         if not hasattr(obs, "keys"):
             raise ValueError(f"obs must be a dict observation, got {type(obs).__name__}")
         out = {}
-        for key in self._keys:
+        for key, label in self._labels:
             if key not in obs:
                 raise ValueError(f"obs is missing key {key!r}")
-            try:
-                out[key] = np.asarray(obs[key], dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"obs[{key!r}] must be an array of real numbers") from None
+            out[key] = _as_float_array(label, obs[key])
         q, goal = out["q"], out["goal"]
         batched = q.ndim == 2
         lead = q.shape[:1] if batched else ()
@@ -216,10 +216,10 @@ class Policy:
         return self._finite(np.array(values, dtype=np.float64), obs)
 
     def _storage(self, obs) -> float:
-        kin = self.robot.kinematics(obs["q"])
-        qd = obs["qd"]
-        b = self.robot.mass_matrix(obs["q"]) if self.control_mode == "torque" else np.eye(self.n)
-        return self.gamma * self._attractive(kin, obs["goal"]).potential + 0.5 * qd @ b @ qd + self._extra_potential(kin, obs)
+        q, qd = obs["q"], obs["qd"]
+        kin = self.robot.kinematics(q)
+        kinetic = 0.5 * qd @ self.robot.mass_matrix(q) @ qd if self.control_mode == "torque" else 0.5 * qd @ qd
+        return self.gamma * self._attractive(kin, obs["goal"]).potential + kinetic + self._extra_potential(kin, obs)
 
     def _extra_potential(self, kin: KinematicsResult, obs) -> float:
         return 0.0
@@ -227,20 +227,32 @@ class Policy:
     def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
         return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
 
-    def _base_command(self, kin: KinematicsResult, obs, minus_grad: np.ndarray) -> np.ndarray:
-        """-grad(potential) - K_D qd, compensated (:meth:`_compensated`)."""
-        return self._compensated(kin, obs, minus_grad - self.k_d @ obs["qd"])
-
-    def _compensated(self, kin: KinematicsResult, obs, command: np.ndarray) -> np.ndarray:
-        """``command`` plus, in place, g(q) on torque arms or J^T h_ext on acceleration arms."""
+    def _compensation(self, kin: KinematicsResult, obs) -> np.ndarray:
+        """A new array, which the compiled laws add the command to: g(q) on torque arms, J^T h_ext
+        on acceleration arms where the policy reads the wrench, else zeros."""
         if self.control_mode == "torque":
-            command += self.robot.gravity(obs["q"])
-        elif self.uses_wrench:
-            command += obs["wrench"] @ kin.ee_jacobian
-        return command
+            return self.robot.gravity(obs["q"]).copy()
+        if self.uses_wrench:
+            return obs["wrench"] @ kin.ee_jacobian
+        return np.zeros(self.n)
 
     def _command(self, obs) -> np.ndarray:
         raise NotImplementedError
+
+
+@njit
+def add_attractive_damping(position, rotation, jac, goal, qd, k_d, gamma, k_p, k_o, zeta, gradient, out) -> None:
+    """out += (gamma (-grad U)^T - ``gradient``) - K_D qd: the attractive law of eq 18-19 at the
+    end-effector pose (:func:`~dfgym.policies.attractive.attractive_into`), less the gradient
+    (n,) of a further potential, with joint damping."""
+    n = qd.shape[0]
+    minus_gradient, e_p = np.empty(n), np.empty(min(goal.shape[0], 3))
+    attractive_into(position, rotation, jac, goal, k_p, k_o, zeta, minus_gradient, e_p)
+    for i in range(n):
+        damping = 0.0
+        for j in range(n):
+            damping += k_d[i, j] * qd[j]
+        out[i] += (gamma * minus_gradient[i] - gradient[i]) - damping
 
 
 HELD_DAMPING_LIMIT = 2.0

@@ -18,23 +18,53 @@ from dataclasses import dataclass
 import numpy as np
 
 from dfgym._checks import boolean, integer, positive
+from dfgym._field_kernel import field_one
+from dfgym._jit import njit
 from dfgym.danger_field import DangerFieldParams, danger_field, field_of
 from dfgym.distances import capsules_distance
 from dfgym.models import KinematicsResult, RobotModel
 from dfgym.planar_scenarios import FIRAS_SDF_THRESHOLD
 from dfgym.policies.attractive import attractive
-from dfgym.policies.base import Policy, check_gain, paper_default, spec_default
+from dfgym.policies.base import Policy, add_attractive_damping, check_gain, paper_default, spec_default
 from dfgym.robots import ROBOTS
 
 
 def repulsion(params: DangerFieldParams, kin: KinematicsResult, points: np.ndarray, sdf_threshold: float,
               gain: float = 1.0):
     """U_rep of eq 17 (with repulsion gain ``gain``) and its gradient (n,) at the configuration of ``kin``."""
+    gradient = np.zeros(kin.ja.shape[-1])
     if not len(points):
-        return 0.0, np.zeros(kin.ja.shape[-1])
+        return 0.0, gradient
     field = field_of(params, kin, np.zeros(kin.ja.shape[-1]), points)
-    excess = np.maximum(field.sdf - sdf_threshold, 0.0)
-    return gain * float(excess @ excess), (2.0 * gain) * excess @ field.grad_sdf
+    return _repulsion_terms(field.sdf, field.grad_sdf, sdf_threshold, gain, gradient), gradient
+
+
+@njit
+def _repulsion_terms(sdf, grad_sdf, sdf_threshold, gain, gradient) -> float:
+    """U_rep of eq 17 from the points' SDF (m,) and dSDF/dq (m, n), with its gradient added into
+    ``gradient`` (n,)."""
+    potential = 0.0
+    for j in range(sdf.shape[0]):
+        excess = max(sdf[j] - sdf_threshold, 0.0)
+        potential += excess * excess
+        for i in range(gradient.shape[0]):
+            gradient[i] += 2.0 * gain * excess * grad_sdf[j, i]
+    return gain * potential
+
+
+@njit
+def _add_firas_law(a, b, ja, jb, position, rotation, jac, goal, qd, points, k_d, gamma, k_p, k_o, zeta,
+                   eps, lam1, lam2, lam3, sdf_threshold, gain, out) -> None:
+    """out += -grad(gamma U + U_rep)^T - K_D qd (eq 17-19), U_rep from the static field (eq 1,
+    3) of the wire model (a, b, ja, jb) at ``points``; ``out`` holds the compensation term."""
+    m, n = points.shape[0], qd.shape[0]
+    gradient = np.zeros(n)
+    if m:
+        sdf, ddf = np.full(m, np.nan), np.full(m, np.nan)  # NaN stays if the kernel refuses the sizes
+        grad_sdf, ddf_dqd = np.full((m, n), np.nan), np.full((m, n), np.nan)
+        field_one(eps, lam1, lam2, lam3, a, b, ja, jb, np.zeros(n), points, sdf, ddf, grad_sdf, ddf_dqd)
+        _repulsion_terms(sdf, grad_sdf, sdf_threshold, gain, gradient)
+    add_attractive_damping(position, rotation, jac, goal, qd, k_d, gamma, k_p, k_o, zeta, gradient, out)
 
 
 @functools.lru_cache(maxsize=32)
@@ -105,17 +135,17 @@ class FirasController(Policy):
         if not boolean("allow_unstable", allow_unstable):
             check_gain(self.robot.name, self.name, "repulsion_gain", self.repulsion_gain)
 
-    def _repulsion(self, kin: KinematicsResult, obs):
-        return repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold, self.repulsion_gain)
-
     def _command(self, obs) -> np.ndarray:
         kin = self.robot.kinematics(obs["q"])
-        _, grad_rep = self._repulsion(kin, obs)
-        minus_grad = self.gamma * self._attractive(kin, obs["goal"]).minus_gradient - grad_rep
-        return self._base_command(kin, obs, minus_grad)
+        out = self._compensation(kin, obs)
+        p = self.danger_field_params
+        _add_firas_law(kin.a, kin.b, kin.ja, kin.jb, kin.ee_position, kin.ee_rotation, kin.ee_jacobian, obs["goal"],
+                       obs["qd"], obs["points"], self.k_d, self.gamma, self.k_p, self.k_o, self.zeta, p.eps, p.lambda1,
+                       p.lambda2, p.lambda3, self.sdf_threshold, self.repulsion_gain, out)
+        return out
 
     def _extra_potential(self, kin: KinematicsResult, obs) -> float:
-        return self._repulsion(kin, obs)[0]
+        return repulsion(self.danger_field_params, kin, obs["points"], self.sdf_threshold, self.repulsion_gain)[0]
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,8 @@ import numpy as np
 from dfgym._checks import boolean, non_negative
 from dfgym._field_kernel import field_one
 from dfgym._jit import njit
-from dfgym.danger_field import _as_float_array
 from dfgym.gains import FieldGain
+from dfgym.policies.attractive import attractive_into
 from dfgym.policies.base import Policy, check_gain, spec_default
 
 
@@ -62,24 +62,48 @@ class PassivityController(Policy):
                              f"saturates its commands or runs into kN contacts); pass a larger eps")
 
     def _command(self, obs) -> np.ndarray:
-        q, qd, points = obs["q"], _as_float_array("qd", obs["qd"]), obs["points"]
-        kin = self.robot.kinematics(q)
-        out = self._compensated(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
-        steer, dissipation = np.zeros(self.n), -(self.k_d @ qd)
-        if len(points):
-            p = self.danger_field_params
-            _add_safety_terms(p.eps, p.lambda1, p.lambda2, p.lambda3, kin.a, kin.b, kin.ja, kin.jb, qd,
-                              _as_float_array("points", points), *_factor(self.alpha), *_factor(self.beta),
-                              steer, dissipation)
-        if self.control_dt is None or self.control_mode == "torque":
-            return out + steer + dissipation
-        _add_held(qd, steer, dissipation, self.control_dt, out)
+        kin = self.robot.kinematics(obs["q"])
+        out = self._compensation(kin, obs)
+        p = self.danger_field_params
+        held = self.control_dt is not None and self.control_mode != "torque"
+        _add_passivity_law(kin.a, kin.b, kin.ja, kin.jb, kin.ee_position, kin.ee_rotation, kin.ee_jacobian,
+                           obs["goal"], obs["qd"], obs["points"], self.k_d, self.gamma, self.k_p, self.k_o, self.zeta,
+                           p.eps, p.lambda1, p.lambda2, p.lambda3, *_factor(self.alpha), *_factor(self.beta),
+                           self.control_dt if held else 0.0, out)
         return out
 
 
 def _factor(gain) -> tuple[float, bool]:
     """(value, whether it multiplies the field) of a float or FieldGain."""
     return (gain.factor, True) if isinstance(gain, FieldGain) else (gain, False)
+
+
+@njit
+def _add_passivity_law(a, b, ja, jb, position, rotation, jac, goal, qd, points, k_d, gamma, k_p, k_o, zeta,
+                       eps, lam1, lam2, lam3, alpha, alpha_per_sdf, beta, beta_per_ddf, dt, out) -> None:
+    """out += the right-hand side of eq 9 / eq 20 but its compensation term (which ``out``
+    holds): gamma (-grad U)^T (eq 19, at the end-effector pose and Jacobian ``jac``), then
+    the steering S and the dissipation D = -K_D qd - beta dDF/dqd^T of the wire model (a, b,
+    ja, jb) at ``points`` (:func:`_add_safety_terms`); S + D as they are for ``dt`` = 0
+    (continuous time, torque arms), else held over dt (:func:`_add_held`)."""
+    n = qd.shape[0]
+    minus_gradient, e_p = np.empty(n), np.empty(min(goal.shape[0], 3))
+    attractive_into(position, rotation, jac, goal, k_p, k_o, zeta, minus_gradient, e_p)
+    steer, dissipation = np.zeros(n), np.empty(n)
+    for i in range(n):
+        out[i] += gamma * minus_gradient[i]
+        damping = 0.0
+        for j in range(n):
+            damping += k_d[i, j] * qd[j]
+        dissipation[i] = -damping
+    if points.shape[0]:
+        _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, alpha, alpha_per_sdf, beta, beta_per_ddf,
+                          steer, dissipation)
+    if dt > 0.0:
+        _add_held(qd, steer, dissipation, dt, out)
+    else:
+        for i in range(n):
+            out[i] = out[i] + steer[i] + dissipation[i]
 
 
 @njit

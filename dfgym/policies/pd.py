@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dfgym.policies.base import Policy
+from dfgym.policies.base import Policy, add_attractive_damping
 
 
 class PDController(Policy):
@@ -15,4 +15,7 @@ class PDController(Policy):
 
     def _command(self, obs) -> np.ndarray:
         kin = self.robot.kinematics(obs["q"])
-        return self._base_command(kin, obs, self.gamma * self._attractive(kin, obs["goal"]).minus_gradient)
+        out = self._compensation(kin, obs)
+        add_attractive_damping(kin.ee_position, kin.ee_rotation, kin.ee_jacobian, obs["goal"], obs["qd"], self.k_d,
+                               self.gamma, self.k_p, self.k_o, self.zeta, np.zeros(self.n), out)
+        return out
