@@ -12,7 +12,8 @@ from dfgym.policies import POLICY_NAMES, make_policy
 
 
 def run_every_kernel(steps: int) -> None:
-    """``steps`` steps of every env under each built-in controller, and one batched field."""
+    """``steps`` steps of every env under each built-in controller (and its storage function
+    V), and one batched field."""
     for env_id in dfgym.ENV_IDS:
         env = gym.make(env_id)
         for name in POLICY_NAMES:
@@ -20,6 +21,7 @@ def run_every_kernel(steps: int) -> None:
             policy = make_policy(name, env)
             for _ in range(steps):
                 obs = env.step(policy.predict(obs)[0])[0]
+            policy.storage(obs)
         env.close()
     robot = load_robot("planar2dof")
     kin = [robot.kinematics(q) for q in np.random.default_rng(0).uniform(-1, 1, (4, 2))]

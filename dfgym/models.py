@@ -246,6 +246,10 @@ class RobotModel:
             memo["mass_matrix"] = b
         return b
 
+    def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Kinetic energy 1/2 qd^T B(q) qd of eq 8 (J), from Pinocchio's link velocities."""
+        return pin.computeKineticEnergy(self.model, self._data, self._check(q, "q"), self._check(qd, "qd"))
+
     def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Matrix h(q, qd) of eq 8 (n, n), with dB/dt - 2 h skew-symmetric (Prop. 3.2)."""
         q = self._check(q, "q")

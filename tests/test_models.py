@@ -227,6 +227,7 @@ def test_pybullet_agrees_on_kinematics_mass_matrix_and_jacobian(robot, bullet):
         p.getJointInfo(body, i, physicsClientId=client)[1].decode(): i for i in links.values()
     }  # joint name -> index of its child link (PyBullet numbers links by their joint)
     zeros = [0.0] * robot.nq
+    rng = np.random.default_rng(16)
     for q in random_configurations(robot, seed=15):
         for j in range(robot.nq):
             p.resetJointState(body, j, q[j], physicsClientId=client)
@@ -244,6 +245,8 @@ def test_pybullet_agrees_on_kinematics_mass_matrix_and_jacobian(robot, bullet):
         np.testing.assert_allclose(np.vstack([lin, ang]), k.ee_jacobian, rtol=0, atol=1e-12)
         b = np.array(p.calculateMassMatrix(body, q.tolist(), physicsClientId=client))
         np.testing.assert_allclose(b, robot.mass_matrix(q), rtol=0, atol=1e-12)
+        qd = rng.normal(size=robot.nq)
+        assert robot.kinetic_energy(q, qd) == pytest.approx(0.5 * qd @ b @ qd, rel=1e-12, abs=1e-12)
 
 
 # ---------------------------------------------------------------- IRB-140 data sheet
@@ -364,10 +367,11 @@ def test_bad_q_raises_naming_q(irb, bad):
 
 
 def test_bad_qd_raises_naming_qd(irb):
-    with pytest.raises(ValueError, match=r"^qd must have shape \(6,\)"):
-        irb.coriolis(np.zeros(6), np.zeros(3))
-    with pytest.raises(ValueError, match=r"^qd must be finite"):
-        irb.coriolis(np.zeros(6), [np.nan] * 6)
+    for method in (irb.coriolis, irb.kinetic_energy):
+        with pytest.raises(ValueError, match=r"^qd must have shape \(6,\)"):
+            method(np.zeros(6), np.zeros(3))
+        with pytest.raises(ValueError, match=r"^qd must be finite"):
+            method(np.zeros(6), [np.nan] * 6)
 
 
 @pytest.mark.parametrize("name", [n for n, s in ROBOTS.items() if s.control_mode == "torque" and "k_d" in s.controller])

@@ -55,6 +55,13 @@ def attractive_into(position, rotation, jac, goal, k_p, k_o, zeta, minus_gradien
 
 
 @njit
+def attractive_potential(position, rotation, jac, goal, k_p, k_o, zeta) -> float:
+    """U of eq 18 alone (:func:`attractive_into` without its outputs): the storage function's term."""
+    return attractive_into(position, rotation, jac, goal, k_p, k_o, zeta, np.empty(jac.shape[1]),
+                           np.empty(min(goal.shape[0], 3)))
+
+
+@njit
 def _point_terms(position, goal, jac, k_p, zeta, minus_gradient, e_p) -> float:
     """Eq 18-19 for a position goal of size 2 (planar: x, y) or 3: U, and -(grad U)^T into
     ``minus_gradient`` and the position error into ``e_p``."""

@@ -23,7 +23,7 @@ from dfgym._jit import njit
 from dfgym.danger_field import DangerFieldParams, _as_float_array
 from dfgym.gains import FieldGain, limit_key
 from dfgym.models import KinematicsResult, RobotModel
-from dfgym.policies.attractive import GOAL_SIZES, AttractiveTerm, attractive, attractive_into
+from dfgym.policies.attractive import GOAL_SIZES, attractive_into, attractive_potential
 from dfgym.robots import CONTROL_MODES, ROBOTS
 
 
@@ -218,14 +218,13 @@ class Policy:
     def _storage(self, obs) -> float:
         q, qd = obs["q"], obs["qd"]
         kin = self.robot.kinematics(q)
-        kinetic = 0.5 * qd @ self.robot.mass_matrix(q) @ qd if self.control_mode == "torque" else 0.5 * qd @ qd
-        return self.gamma * self._attractive(kin, obs["goal"]).potential + kinetic + self._extra_potential(kin, obs)
+        kinetic = self.robot.kinetic_energy(q, qd) if self.control_mode == "torque" else 0.5 * (qd @ qd)
+        potential = attractive_potential(kin.ee_position, kin.ee_rotation, kin.ee_jacobian, obs["goal"], self.k_p,
+                                         self.k_o, self.zeta)
+        return self.gamma * potential + kinetic + self._extra_potential(kin, obs)
 
     def _extra_potential(self, kin: KinematicsResult, obs) -> float:
         return 0.0
-
-    def _attractive(self, kin: KinematicsResult, goal: np.ndarray) -> AttractiveTerm:
-        return attractive(kin, goal, self.k_p, self.k_o, self.zeta)
 
     def _compensation(self, kin: KinematicsResult, obs) -> np.ndarray:
         """A new array, which the compiled laws add the command to: g(q) on torque arms, J^T h_ext
