@@ -111,7 +111,7 @@ class Policy:
         if control_mode not in CONTROL_MODES:
             raise ValueError(f"control_mode must be one of {CONTROL_MODES}, got {control_mode!r}")
         n = robot_model.nq
-        scale = np.asarray(action_scale, dtype=np.float64)
+        scale = np.array(action_scale, dtype=np.float64)  # a C-contiguous copy: the compiled layout
         if scale.shape != (n,) or not np.isfinite(scale).all() or (scale <= 0).any():
             raise ValueError(f"action_scale must be {n} finite positive numbers, got {action_scale!r}")
         self.robot = robot_model
@@ -181,7 +181,7 @@ class Policy:
     def _finite(self, result: np.ndarray, obs: dict) -> np.ndarray:
         """``result``, or ValueError naming the first non-finite observation key."""
         flat = result.reshape(-1)
-        if math.isfinite(flat @ flat) or np.isfinite(flat).all():  # the dot product is faster
+        if math.isfinite(sum(flat.tolist())) or np.isfinite(flat).all():  # the sum is faster
             return result
         for key in self._keys:
             if not np.isfinite(obs[key]).all():
@@ -200,8 +200,9 @@ class Policy:
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """SB3's signature: normalised action clip(command / action_scale, -1, 1), and ``state``."""
-        action = self.command(obs) / self.action_scale
-        return np.minimum(np.maximum(action, -1.0, out=action), 1.0, out=action), state  # np.clip, faster
+        action = self.command(obs)  # a new array
+        _normalise(action.reshape(-1, self.n), self.action_scale)
+        return action, state
 
     def storage(self, obs, check: bool = True) -> np.ndarray | float:
         """Storage function V of eq 10: gamma U + 1/2 qd^T B qd (B = I on acceleration arms,
@@ -237,6 +238,14 @@ class Policy:
 
     def _command(self, obs) -> np.ndarray:
         raise NotImplementedError
+
+
+@njit
+def _normalise(commands, action_scale) -> None:
+    """In place, each row (n,) of ``commands`` -> clip(row / action_scale, -1, 1)."""
+    for b in range(commands.shape[0]):
+        for i in range(commands.shape[1]):
+            commands[b, i] = min(max(commands[b, i] / action_scale[i], -1.0), 1.0)
 
 
 @njit
