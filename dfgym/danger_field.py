@@ -123,9 +123,11 @@ def danger_field(
     """
     if not isinstance(params, DangerFieldParams):
         raise ValueError(f"params must be a DangerFieldParams, got {type(params).__name__}")
-    a, b, ja, jb, qd, points = arrays = [_as_float_array(name, value) for name, value in zip(_ARGS, (a, b, ja, jb, qd, points))]
-    if (a.ndim, b.ndim, ja.ndim, jb.ndim, qd.ndim, points.ndim) == (2, 2, 3, 3, 1, 2):  # the kernel checks the sizes
-        m, n = points.shape[0], qd.shape[0]
+    a, b, ja, jb = _as_float_array("a", a), _as_float_array("b", b), _as_float_array("ja", ja), _as_float_array("jb", jb)
+    qd, points = _as_float_array("qd", qd), _as_float_array("points", points)
+    arrays = a, b, ja, jb, qd, points
+    if a.ndim == 2 and b.ndim == 2 and ja.ndim == 3 and jb.ndim == 3 and qd.ndim == 1 and points.ndim == 2:
+        m, n = points.shape[0], qd.shape[0]  # the kernel checks the sizes
         out = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
         total = _kernel.field_one(params.eps, params.lambda1, params.lambda2, params.lambda3, *arrays, *out)
     else:
@@ -177,14 +179,13 @@ _FLOAT64 = np.dtype(np.float64)
 
 
 def _as_float_array(name: str, value) -> np.ndarray:
-    """``value`` as a C-contiguous, writeable float64 array: the one layout the kernels take."""
+    """``value`` as a C-contiguous, aligned, writeable float64 array: the one layout the kernels take."""
     if type(value) is not np.ndarray or value.dtype is not _FLOAT64:
         try:
             value = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"{name} must be an array of real numbers") from None
-    flags = value.flags
-    return value if flags.c_contiguous and flags.writeable else np.array(value, order="C")
+    return value if value.flags.carray else np.array(value, order="C")  # carray: C-contiguous, aligned, writeable
 
 
 def _check_shapes(a, b, ja, jb, qd, points) -> bool:
