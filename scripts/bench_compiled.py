@@ -2,7 +2,7 @@
 
     python scripts/bench_compiled.py
 
-One workload (every env stepped under the passivity and FIRAS controllers, and a batched
+One workload (every env stepped under each built-in controller, their storage functions, and a batched
 danger field) run in new Python processes:
 - cold: an empty numba cache folder, so every kernel compiles (the first use after install);
 - warm: the same folder again, so every kernel loads from the cache (every later process,

@@ -228,8 +228,9 @@ class Policy:
         return 0.0
 
     def _compensation(self, kin: KinematicsResult, obs) -> np.ndarray:
-        """A new array, which the compiled laws add the command to: g(q) on torque arms, J^T h_ext
-        on acceleration arms where the policy reads the wrench, else zeros."""
+        """The command's compensation term as a new array, into which the compiled laws add the
+        rest: g(q) on torque arms, J^T h_ext on acceleration arms where the policy reads the
+        wrench, else zeros."""
         if self.control_mode == "torque":
             return self.robot.gravity(obs["q"]).copy()
         if self.uses_wrench:
