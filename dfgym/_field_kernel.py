@@ -375,6 +375,15 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
     return sdf.sum() + ddf.sum() + grad_sdf.sum() + ddf_dqd.sum()
 
 
+@njit
+def field_arrays(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points):
+    """:func:`field_one` into new arrays: (the sum of all outputs, sdf, ddf, grad_sdf, ddf_dqd);
+    the arrays hold nothing where the sum is NaN (sizes the kernel refuses)."""
+    m, n = points.shape[0], qd.shape[0]
+    sdf, ddf, grad_sdf, ddf_dqd = np.empty(m), np.empty(m), np.empty((m, n)), np.empty((m, n))
+    return field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd), sdf, ddf, grad_sdf, ddf_dqd
+
+
 @njit(error_model="numpy", parallel=True)
 def field_batch(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd) -> float:
     """``field_one`` over a leading batch axis B, in parallel; points (B or 1, m, 3)."""

@@ -10,8 +10,9 @@ users of that process cache there too). ``NUMBA_CACHE_DIR``, when set, always wi
 
 numba invalidates a cached kernel when its own source file changes, not when a kernel or
 constant it uses from another file does: after editing such a file in a development checkout
-(e.g. ``rotations.py``, used by ``policies/attractive.py``), remove the ``__pycache__/*.nbi``
-files (or the cache folder) once. Installed packages are not affected.
+(e.g. ``rotations.py``, used by ``policies/attractive.py``; ``policies/attractive.py`` and
+``policies/base.py``, used by the controllers' laws; ``_field_kernel.py``), remove the
+``__pycache__/*.nbi`` files (or the cache folder) once. Installed packages are not affected.
 """
 
 from __future__ import annotations

@@ -6,9 +6,11 @@ run the tests meant to catch it, restore the file. Not collected by pytest (no t
 Prints CAUGHT or MISSED per mutation and the failing tests. Restores every file in a finally
 block; run it on a clean work tree (git status shows what is left if it is interrupted).
 """
+import os
 import pathlib
 import subprocess
 import sys
+import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 R, W, L, M = "tests/test_recorder.py", "tests/test_wrist_sensor.py", "tests/test_limits.py", "tests/test_metrics.py"
@@ -18,7 +20,7 @@ MUTATIONS = [
     ("recorder: contact torque friction sign flipped", "dfgym/sim/arm.py", "return c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11])", "return c[9] * np.asarray(c[7]) - c[10] * np.asarray(c[11])", [R]),
     ("recorder: contact torque normal force x1.05", "dfgym/sim/arm.py", "return c[9] * np.asarray(c[7]) +", "return 1.05 * c[9] * np.asarray(c[7]) +", [R]),
     ("recorder: contact torque moment arm f x p (sign)", "dfgym/sim/arm.py", "mx, my, mz = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx", "mx, my, mz = pz * fy - py * fz, px * fz - pz * fx, py * fx - px * fy", [R]),
-    ("recorder: contact torque without the link's own joint", "dfgym/sim/arm.py", "for i in range(int(rows[r, 0])):", "for i in range(int(rows[r, 0]) - 1):", [R]),
+    ("recorder: contact torque without the link's own joint", "dfgym/sim/arm.py", "for i in range(int(row[0])):", "for i in range(int(row[0]) - 1):", [R]),
     ("recorder: stale link states (the fixed bug)", "dfgym/sim/arm.py", "computeLinkVelocity=1, computeForwardKinematics=1,", "computeLinkVelocity=1, computeForwardKinematics=0,", [R]),
     ("recorder: robot speed without the tool point", "dfgym/recorder.py", "for k in range(ja.shape[0] + 1):", "for k in range(ja.shape[0]):", [R]),
     ("recorder: separation capped at 1 m", "dfgym/recorder.py", 'st["human_distance"].append(self._env.surface_distance)', 'st["human_distance"].append(min(self._env.surface_distance, 1.0))', [R]),
@@ -27,7 +29,7 @@ MUTATIONS = [
     ("distances: the scene's radius left out", "dfgym/distances.py", "- radii[i] - other_radii[k]", "- radii[i]", ["tests/test_distances.py"]),
     ("distances: segment parameter clamped at the wrong end", "dfgym/distances.py", "s, t = _clamp01((b - c) / a), 1.0", "s, t = _clamp01(-c / a), 1.0", ["tests/test_distances.py"]),
     ("recorder: m_R without the first link", "dfgym/recorder.py", "for j in range(1, robot_model.model.njoints)", "for j in range(2, robot_model.model.njoints)", [R]),
-    ("human: placements not forgotten after a restored state", "dfgym/sim/human.py", "            self._positions[:] = np.nan", "            pass", ["tests/test_human.py"]),
+    ("human: placements not forgotten after a restored state", "dfgym/sim/human.py", "self._restores = self._world.restores\n            self._positions[:] = np.nan", "self._restores = self._world.restores\n            pass", ["tests/test_human.py"]),
     ("human: no body counts as moved", "dfgym/sim/human.py", "orientations[n, 1], orientations[n, 2], orientations[n, 3])\n        count", "orientations[n, 1], orientations[n, 2], orientations[n, 3]) and False\n        count", ["tests/test_human.py"]),
     ("recorder: m_R = M instead of M/2", "dfgym/recorder.py", "m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD)", "m_r=robot_effective_mass(2 * moving_mass(self._model), PAYLOAD)", [R]),
     ("recorder: power J^T h without the torque rows", "dfgym/recorder.py", 't_ext = kin.ee_jacobian.T @ obs["wrench"]', 't_ext = kin.ee_jacobian[:3].T @ obs["wrench"][:3]', [W]),
@@ -47,8 +49,8 @@ MUTATIONS = [
     ("firas: gradient factor 2 -> 1", "dfgym/policies/firas.py", "gradient[i] += 2.0 * gain * excess * grad_sdf[j, i]", "gradient[i] += 1.0 * gain * excess * grad_sdf[j, i]", ["tests/test_policies.py::test_firas_command_is_eq17_by_quadrature"]),
     ("passivity: beta from SDF instead of DDF", "dfgym/policies/passivity.py", "beta *= ddf.sum()", "beta *= sdf.sum()", ["tests/test_policies.py::test_acceleration_command_is_eq20"]),
     ("passivity: alpha factor x1.1", "dfgym/policies/passivity.py", "alpha *= sdf.sum()", "alpha *= 1.1 * sdf.sum()", ["tests/test_policies.py::test_acceleration_command_is_eq20"]),
-    ("passivity: damping sign flipped", "dfgym/policies/passivity.py", "dissipation[i] = -damping", "dissipation[i] = damping", ["tests/test_policies.py::test_planar_command_is_eq9"]),
-    ("pd, firas: damping sign flipped", "dfgym/policies/base.py", "- gradient[i]) - damping", "- gradient[i]) + damping", ["tests/test_policies.py::test_pd_is_attractive_law_with_damping"]),
+    ("passivity: damping sign flipped", "dfgym/policies/passivity.py", "dissipation[i] = -damping_row(k_d, qd, i)", "dissipation[i] = damping_row(k_d, qd, i)", ["tests/test_policies.py::test_planar_command_is_eq9"]),
+    ("pd, firas: damping sign flipped", "dfgym/policies/base.py", "- gradient[i]) - damping_row(k_d, qd, i)", "- gradient[i]) + damping_row(k_d, qd, i)", ["tests/test_policies.py::test_pd_is_attractive_law_with_damping", "tests/test_policies.py::test_firas_command_is_eq17_by_quadrature"]),
     ("lagrangian: new lambda not sent to the envs", "dfgym/lagrangian.py", '        self.training_env.env_method("set_cost_coef", value)\n        self.logger.record', '        self.logger.record', ["tests/test_training.py::test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost"]),
     ("lagrangian: penalty uses half the coefficient", "dfgym/wrappers.py", 'reward - self.cost_coef * info["cost"]', 'reward - 0.5 * self.cost_coef * info["cost"]', ["tests/test_training.py::test_ppo_lag_trains_on_reward_minus_the_logged_lambda_times_cost"]),
     ("irb140: speed clip at 1.1 qd_max", "dfgym/sim/arm.py", "speed = min(max(qd_ref[i] + qdd_ref[i] * dt, -qd_max[i]), qd_max[i])", "speed = min(max(qd_ref[i] + qdd_ref[i] * dt, -1.1 * qd_max[i]), 1.1 * qd_max[i])", [L]),
@@ -66,8 +68,10 @@ for i, (name, path, old, new, tests) in enumerate(MUTATIONS):
     assert text.count(old) == 1, (name, text.count(old))
     f.write_text(text.replace(old, new))
     try:
-        done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests], cwd=ROOT,
-                              capture_output=True, text=True, timeout=900)
+        with tempfile.TemporaryDirectory() as cache:  # numba re-checks only a kernel's own file: compile afresh
+            done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests],
+                                  cwd=ROOT, capture_output=True, text=True, timeout=1800,
+                                  env={**os.environ, "NUMBA_CACHE_DIR": cache})
         failed = [line.split(" - ")[0].replace("FAILED ", "") for line in done.stdout.splitlines() if line.startswith("FAILED")]
         caught = done.returncode != 0
     finally:

@@ -51,6 +51,7 @@ def test_kernels_compile_a_fixed_small_set_of_signatures():
             policy = make_policy(name, env)
             for variant in (_read_only, _strided, _float32, _lists):
                 action = policy.predict(variant(obs))[0]
+                policy.storage(variant(obs))
                 obs = env.step(variant({"a": action})["a"])[0]
         env.close()
     grown = {name: d.signatures for name, d in dispatchers.items() if len(d.signatures) > before[name]}

@@ -183,10 +183,14 @@ class Policy:
         flat = result.reshape(-1)
         if math.isfinite(sum(flat.tolist())) or np.isfinite(flat).all():  # the sum is faster
             return result
+        self._check_finite(obs)
+        raise ValueError("the command overflowed: the observation is finite but too large")
+
+    def _check_finite(self, obs: dict) -> None:
+        """ValueError naming the first observation key with a NaN or inf entry."""
         for key in self._keys:
             if not np.isfinite(obs[key]).all():
                 raise ValueError(f"obs[{key!r}] must be finite")
-        raise ValueError("the command overflowed: the observation is finite but too large")
 
     # -- the interface --------------------------------------------------------------------
 
@@ -200,7 +204,7 @@ class Policy:
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """SB3's signature: normalised action clip(command / action_scale, -1, 1), and ``state``."""
-        action = self.command(obs)  # a new array
+        action = np.array(self.command(obs), dtype=np.float64)  # a new C-contiguous array, whatever _command returns
         _normalise(action.reshape(-1, self.n), self.action_scale)
         return action, state
 
@@ -211,6 +215,7 @@ class Policy:
         if not check:
             return float(self._storage(obs))
         obs, batched = self._check_obs(obs)
+        self._check_finite(obs)  # first: the model's own checks would name q or qd, not the key
         if not batched:
             return float(self._finite(np.float64(self._storage(obs)), obs))
         values = [self._storage({k: v[i] for k, v in obs.items()}) for i in range(len(obs["q"]))]
@@ -258,10 +263,16 @@ def add_attractive_damping(position, rotation, jac, goal, qd, k_d, gamma, k_p, k
     minus_gradient, e_p = np.empty(n), np.empty(min(goal.shape[0], 3))
     attractive_into(position, rotation, jac, goal, k_p, k_o, zeta, minus_gradient, e_p)
     for i in range(n):
-        damping = 0.0
-        for j in range(n):
-            damping += k_d[i, j] * qd[j]
-        out[i] += (gamma * minus_gradient[i] - gradient[i]) - damping
+        out[i] += (gamma * minus_gradient[i] - gradient[i]) - damping_row(k_d, qd, i)
+
+
+@njit
+def damping_row(k_d, qd, i) -> float:
+    """Row i of the damping term K_D qd (eq 9), summed in joint order."""
+    total = 0.0
+    for j in range(qd.shape[0]):
+        total += k_d[i, j] * qd[j]
+    return total
 
 
 HELD_DAMPING_LIMIT = 2.0

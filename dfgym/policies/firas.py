@@ -13,12 +13,13 @@ of the obstacle: :func:`influence_threshold`.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from dfgym._checks import boolean, integer, positive
-from dfgym._field_kernel import field_one
+from dfgym._field_kernel import field_arrays
 from dfgym._jit import njit
 from dfgym.danger_field import DangerFieldParams, danger_field, field_of
 from dfgym.distances import capsules_distance
@@ -57,13 +58,14 @@ def _add_firas_law(a, b, ja, jb, position, rotation, jac, goal, qd, points, k_d,
                    eps, lam1, lam2, lam3, sdf_threshold, gain, out) -> None:
     """out += -grad(gamma U + U_rep)^T - K_D qd (eq 17-19), U_rep from the static field (eq 1,
     3) of the wire model (a, b, ja, jb) at ``points``; ``out`` holds the compensation term."""
-    m, n = points.shape[0], qd.shape[0]
+    n = qd.shape[0]
     gradient = np.zeros(n)
-    if m:
-        sdf, ddf = np.full(m, np.nan), np.full(m, np.nan)  # NaN stays if the kernel refuses the sizes
-        grad_sdf, ddf_dqd = np.full((m, n), np.nan), np.full((m, n), np.nan)
-        field_one(eps, lam1, lam2, lam3, a, b, ja, jb, np.zeros(n), points, sdf, ddf, grad_sdf, ddf_dqd)
-        _repulsion_terms(sdf, grad_sdf, sdf_threshold, gain, gradient)
+    if points.shape[0]:
+        total, sdf, _, grad_sdf, _ = field_arrays(eps, lam1, lam2, lam3, a, b, ja, jb, np.zeros(n), points)
+        if math.isfinite(total):
+            _repulsion_terms(sdf, grad_sdf, sdf_threshold, gain, gradient)
+        else:  # a non-finite input: a non-finite command, which Policy.command names
+            gradient[:] = np.nan
     add_attractive_damping(position, rotation, jac, goal, qd, k_d, gamma, k_p, k_o, zeta, gradient, out)
 
 
@@ -187,7 +189,7 @@ def firas_descent(
     q = np.asarray(q0, dtype=np.float64).copy()
     gamma, k_p, k_o, zeta = (positive(name, paper_default(robot.name, name, value))
                              for name, value in (("gamma", gamma), ("k_p", k_p), ("k_o", k_o), ("zeta", zeta)))
-    positive("sdf_threshold", sdf_threshold)
+    sdf_threshold = positive("sdf_threshold", sdf_threshold)
     positive("step", step)
     iterations = integer("iterations", iterations, 0)
 

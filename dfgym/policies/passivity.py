@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from dfgym._checks import boolean, non_negative
-from dfgym._field_kernel import field_one
+from dfgym._field_kernel import field_arrays
 from dfgym._jit import njit
 from dfgym.gains import FieldGain
 from dfgym.policies.attractive import attractive_into
-from dfgym.policies.base import Policy, check_gain, spec_default
+from dfgym.policies.base import Policy, check_gain, damping_row, spec_default
 
 
 def _gain(name: str, value) -> float | FieldGain:
@@ -92,10 +94,7 @@ def _add_passivity_law(a, b, ja, jb, position, rotation, jac, goal, qd, points, 
     steer, dissipation = np.zeros(n), np.empty(n)
     for i in range(n):
         out[i] += gamma * minus_gradient[i]
-        damping = 0.0
-        for j in range(n):
-            damping += k_d[i, j] * qd[j]
-        dissipation[i] = -damping
+        dissipation[i] = -damping_row(k_d, qd, i)
     if points.shape[0]:
         _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, alpha, alpha_per_sdf, beta, beta_per_ddf,
                           steer, dissipation)
@@ -114,9 +113,10 @@ def _add_safety_terms(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points,
     ``points``, its gradients summed over the points; alpha (beta) is multiplied by the total
     SDF (DDF) where ``alpha_per_sdf`` (``beta_per_ddf``): section 6's alpha = 0.5 SDF, beta = 0.5 DDF."""
     m, n = points.shape[0], qd.shape[0]
-    sdf, ddf = np.full(m, np.nan), np.full(m, np.nan)  # NaN stays if the kernel refuses the sizes
-    grad_sdf, ddf_dqd = np.full((m, n), np.nan), np.full((m, n), np.nan)
-    field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sdf, ddf_dqd)
+    total, sdf, ddf, grad_sdf, ddf_dqd = field_arrays(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points)
+    if not math.isfinite(total):  # a non-finite input: a non-finite command, which Policy.command names
+        steer[:] = np.nan
+        return
     if alpha_per_sdf:
         alpha *= sdf.sum()
     if beta_per_ddf:
