@@ -17,8 +17,10 @@ R, W, L, M = "tests/test_recorder.py", "tests/test_wrist_sensor.py", "tests/test
 MUTATIONS = [
     ("recorder: contact speed uses the slower of before/after", "dfgym/recorder.py", "float(max(speeds))", "float(min(speeds))", [R]),
     ("recorder: point velocity w x r sign flipped", "dfgym/recorder.py", "return v + np.cross(omega, point - com)", "return v - np.cross(omega, point - com)", [R]),
-    ("recorder: contact torque friction sign flipped", "dfgym/sim/arm.py", "return c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11])", "return c[9] * np.asarray(c[7]) - c[10] * np.asarray(c[11])", [R]),
-    ("recorder: contact torque normal force x1.05", "dfgym/sim/arm.py", "return c[9] * np.asarray(c[7]) +", "return 1.05 * c[9] * np.asarray(c[7]) +", [R]),
+    ("recorder: contact torque friction sign flipped (x)", "dfgym/sim/arm.py", "fx = row[4] * row[5] + row[8] * row[9]", "fx = row[4] * row[5] - row[8] * row[9]", [R]),
+    ("recorder: contact torque normal force x1.05 (x)", "dfgym/sim/arm.py", "fx = row[4] * row[5] +", "fx = 1.05 * row[4] * row[5] +", [R]),
+    ("sensor: contact force frictions' sign flipped", "dfgym/sim/arm.py", "+ c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])", "- c[10] * np.asarray(c[11]) - c[12] * np.asarray(c[13])", [W]),
+    ("sensor: contact force normal force x1.05", "dfgym/sim/arm.py", "return c[9] * np.asarray(c[7]) +", "return 1.05 * c[9] * np.asarray(c[7]) +", [W]),
     ("recorder: contact torque moment arm f x p (sign)", "dfgym/sim/arm.py", "mx, my, mz = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx", "mx, my, mz = pz * fy - py * fz, px * fz - pz * fx, py * fx - px * fy", [R]),
     ("recorder: contact torque without the link's own joint", "dfgym/sim/arm.py", "for i in range(int(row[0])):", "for i in range(int(row[0]) - 1):", [R]),
     ("recorder: stale link states (the fixed bug)", "dfgym/sim/arm.py", "computeLinkVelocity=1, computeForwardKinematics=1,", "computeLinkVelocity=1, computeForwardKinematics=0,", [R]),
