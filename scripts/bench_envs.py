@@ -18,6 +18,7 @@ on its last state.
 from __future__ import annotations
 
 import argparse
+import itertools
 import statistics
 
 import gymnasium as gym
@@ -61,13 +62,14 @@ def parts(env) -> dict[str, float]:
     kin = u.robot_model.kinematics(q)
     points = u._points[0]
     action = np.zeros(u.action_space.shape, dtype=np.float32)
+    configurations = itertools.cycle((q, q + 1e-6))  # RobotModel.kinematics returns its last result for the same q
     from dfgym.danger_field import danger_field
 
     pieces = {
         "stepSimulation": lambda: p.stepSimulation(physicsClientId=cid),
         "scene points": lambda: u.cell.points(u.time),
         "arm.state": u.arm.state,
-        "kinematics": lambda: u.robot_model.kinematics(q),
+        "kinematics": lambda: u.robot_model.kinematics(next(configurations)),  # a new q every call
         "danger_field": lambda: danger_field(u.danger_field_params, kin.a, kin.b, kin.ja, kin.jb, qd, points),
         "getContactPoints": lambda: p.getContactPoints(bodyA=u.arm.body, physicsClientId=cid),
         "surface distance": lambda: u._surface_distance(kin),
