@@ -14,13 +14,15 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 R, W, L, M = "tests/test_recorder.py", "tests/test_wrist_sensor.py", "tests/test_limits.py", "tests/test_metrics.py"
+RANDOM_WRENCH = "tests/test_wrist_sensor.py::test_wrench_under_random_contacts_is_the_saturated_sum_of_pybullets_forces"
 MUTATIONS = [
     ("recorder: contact speed uses the slower of before/after", "dfgym/recorder.py", "float(max(speeds))", "float(min(speeds))", [R]),
     ("recorder: point velocity w x r sign flipped", "dfgym/recorder.py", "return v + np.cross(omega, point - com)", "return v - np.cross(omega, point - com)", [R]),
-    ("recorder: contact torque friction sign flipped (x)", "dfgym/sim/arm.py", "fx = row[4] * row[5] + row[8] * row[9]", "fx = row[4] * row[5] - row[8] * row[9]", [R]),
-    ("recorder: contact torque normal force x1.05 (x)", "dfgym/sim/arm.py", "fx = row[4] * row[5] +", "fx = 1.05 * row[4] * row[5] +", [R]),
-    ("sensor: contact force frictions' sign flipped", "dfgym/sim/arm.py", "+ c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])", "- c[10] * np.asarray(c[11]) - c[12] * np.asarray(c[13])", [W]),
-    ("sensor: contact force normal force x1.05", "dfgym/sim/arm.py", "return c[9] * np.asarray(c[7]) +", "return 1.05 * c[9] * np.asarray(c[7]) +", [W]),
+    ("contact force (torque and sensor): friction 1 sign flipped in x", "dfgym/sim/arm.py", "return (row[4] * row[5] + row[8] * row[9]", "return (row[4] * row[5] - row[8] * row[9]", [R, W]),
+    ("contact force (torque and sensor): normal force x1.05 in x", "dfgym/sim/arm.py", "return (row[4] * row[5] +", "return (1.05 * row[4] * row[5] +", [R, W]),
+    ("sensor: both frictions' sign flipped", "dfgym/sim/arm.py", "return (row[4] * row[5] + row[8] * row[9] + row[12] * row[13],\n            row[4] * row[6] + row[8] * row[10] + row[12] * row[14],\n            row[4] * row[7] + row[8] * row[11] + row[12] * row[15])", "return (row[4] * row[5] - row[8] * row[9] - row[12] * row[13],\n            row[4] * row[6] - row[8] * row[10] - row[12] * row[14],\n            row[4] * row[7] - row[8] * row[11] - row[12] * row[15])", [W]),
+    ("sensor: wrench not saturated", "dfgym/sim/arm.py", "wrench[i] = min(max(wrench[i], -limit[i]), limit[i])", "pass", [RANDOM_WRENCH]),
+    ("sensor: flange moved on to the end of the step (the contacts' points are at its start)", "dfgym/sim/arm.py", "self.sensor_index, physicsClientId=self._cid)[4]", "self.sensor_index, computeForwardKinematics=1, physicsClientId=self._cid)[4]", [RANDOM_WRENCH]),
     ("recorder: contact torque moment arm f x p (sign)", "dfgym/sim/arm.py", "mx, my, mz = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx", "mx, my, mz = pz * fy - py * fz, px * fz - pz * fx, py * fx - px * fy", [R]),
     ("recorder: contact torque without the link's own joint", "dfgym/sim/arm.py", "for i in range(int(row[0])):", "for i in range(int(row[0]) - 1):", [R]),
     ("recorder: stale link states (the fixed bug)", "dfgym/sim/arm.py", "computeLinkVelocity=1, computeForwardKinematics=1,", "computeLinkVelocity=1, computeForwardKinematics=0,", [R]),
@@ -35,10 +37,10 @@ MUTATIONS = [
     ("human: no body counts as moved", "dfgym/sim/human.py", "orientations[n, 1], orientations[n, 2], orientations[n, 3])\n        count", "orientations[n, 1], orientations[n, 2], orientations[n, 3]) and False\n        count", ["tests/test_human.py"]),
     ("recorder: m_R = M instead of M/2", "dfgym/recorder.py", "m_r=robot_effective_mass(moving_mass(self._model), PAYLOAD)", "m_r=robot_effective_mass(2 * moving_mass(self._model), PAYLOAD)", [R]),
     ("recorder: power J^T h without the torque rows", "dfgym/recorder.py", 't_ext = kin.ee_jacobian.T @ obs["wrench"]', 't_ext = kin.ee_jacobian[:3].T @ obs["wrench"][:3]', [W]),
-    ("sensor: torque r x F order swapped (sign)", "dfgym/sim/arm.py", "wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)", "wrench[3:] += np.cross(force, np.asarray(c[5]) - flange)", [W]),
-    ("sensor: torque about the link COM, not the flange", "dfgym/sim/arm.py", "self.sensor_index, physicsClientId=self._cid)[4])", "self.sensor_index, physicsClientId=self._cid)[0])", [W]),
-    ("sensor: force x0.95", "dfgym/sim/arm.py", "wrench[:3] += force", "wrench[:3] += 0.95 * force", [W]),
-    ("sensor: torque offset +0.01 N m", "dfgym/sim/arm.py", "wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)", "wrench[3:] += np.cross(np.asarray(c[5]) - flange, force) + 0.01", [W]),
+    ("sensor: torque r x F order swapped (sign)", "dfgym/sim/arm.py", "wrench[3] += ry * fz - rz * fy\n        wrench[4] += rz * fx - rx * fz\n        wrench[5] += rx * fy - ry * fx", "wrench[3] += rz * fy - ry * fz\n        wrench[4] += rx * fz - rz * fx\n        wrench[5] += ry * fx - rx * fy", [W]),
+    ("sensor: torque about the link COM, not the flange", "dfgym/sim/arm.py", "self.sensor_index, physicsClientId=self._cid)[4]", "self.sensor_index, physicsClientId=self._cid)[0]", [W]),
+    ("sensor: force x0.95 (z)", "dfgym/sim/arm.py", "wrench[2] += fz", "wrench[2] += 0.95 * fz", [W]),
+    ("sensor: torque offset +0.01 N m (z)", "dfgym/sim/arm.py", "wrench[5] += rx * fy - ry * fx", "wrench[5] += rx * fy - ry * fx + 0.01", [W]),
     ("iso: transient factor 2.1", "dfgym/iso15066.py", "TRANSIENT_FACTOR = 2.0", "TRANSIENT_FACTOR = 2.1", [M, R]),
     ("iso: thighs/knees F_max 210", "dfgym/iso15066.py", '"thighs/knees": _region(220,', '"thighs/knees": _region(210,', [M, R]),
     ("iso: lower legs k 50 N/mm", "dfgym/iso15066.py", '"lower legs": _region(130, 220, 60, 75)', '"lower legs": _region(130, 220, 50, 75)', [M]),

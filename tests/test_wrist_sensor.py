@@ -259,3 +259,36 @@ def test_passivity_slack_on_the_load_episode_by_hand(load_run):
             worst = max(worst, v[k] - v[i] - (work[k] - work[i]))
     assert not record.new_goal.any()
     assert passivity_slack(record.storage, record.power, dt, record.new_goal) == pytest.approx(worst, rel=1e-9, abs=1e-12)
+
+
+def test_wrench_under_random_contacts_is_the_saturated_sum_of_pybullets_forces():
+    """Random actions drive the IRB-140's tool into the table, the pedestal and itself: on every
+    step the reading is the sum over PyBullet's contact points on the sensor's side of F = f_n n
+    + f_1 d_1 + f_2 d_2 and (p - o) x F, clipped at the sensor's range; the run holds readings
+    inside the range, and saturated ones. PyBullet finds the contacts before it integrates the
+    step, so their points lie on the links at the previous step's q (on the collision capsules to
+    rounding) and o is the flange there (Pinocchio's forward kinematics of that q)."""
+    from dfgym.envs.core import WRENCH_RANGE
+
+    env = gym.make("dfgym/IRB140Cycle-v1")
+    obs, _ = env.reset(seed=0)
+    base = env.unwrapped
+    model = base.robot_model
+    rng = np.random.default_rng(0)
+    counts = {"contact": 0, "saturated": 0}
+    for _ in range(3000):
+        flange = _flange(model, obs["q"])
+        obs, *_ = env.step(rng.uniform(-1.0, 1.0, 6).astype(np.float32))
+        sensed = [c for c in p.getContactPoints(bodyA=base.arm.body, physicsClientId=base.world.id)
+                  if c[3] in base.arm.sensor_links]
+        expected = np.zeros(6)
+        for c in sensed:
+            force = sum(magnitude * np.array(direction) for magnitude, direction in ((c[9], c[7]), (c[10], c[11]), (c[12], c[13])))
+            expected += np.concatenate([force, np.cross(np.array(c[5]) - flange, force)])
+        clipped = np.clip(expected, -WRENCH_RANGE, WRENCH_RANGE)
+        # PyBullet's and Pinocchio's flange agree to about 4e-8 m: the torques to that times |F|
+        np.testing.assert_allclose(obs["wrench"], clipped, rtol=1e-6, atol=1e-7 * (1.0 + np.abs(expected[:3]).sum()))
+        counts["contact"] += bool(sensed)
+        counts["saturated"] += bool((np.abs(expected) > WRENCH_RANGE).any())
+    assert counts["contact"] > 100 and counts["saturated"] > 5, counts
+    env.close()

@@ -128,17 +128,15 @@ class SimArm:
     def wrench(self, contacts, limit: np.ndarray) -> np.ndarray:
         """Wrist sensor reading (6,): force and torque about the sensor link's origin, world
         axes, of the ``contacts`` on the sensor's side (gravity-free, as a biased sensor),
-        saturated at +-``limit`` (6,)."""
+        saturated at +-``limit`` (6,). PyBullet finds the contacts at the start of its step,
+        before integrating: their points, and the origin taken here (its cached link frame),
+        are those of that configuration."""
         wrench = np.zeros(6)
-        sensed = [c for c in contacts if c[3] in self.sensor_links]
-        if not sensed:
-            return wrench
-        flange = np.array(p.getLinkState(self.body, self.sensor_index, physicsClientId=self._cid)[4])
-        for c in sensed:
-            force = _contact_force(c)
-            wrench[:3] += force
-            wrench[3:] += np.cross(np.asarray(c[5]) - flange, force)
-        return np.clip(wrench, -limit, limit)
+        rows = [_contact_row(0, c) for c in contacts if c[3] in self.sensor_links]
+        if rows:
+            flange = p.getLinkState(self.body, self.sensor_index, physicsClientId=self._cid)[4]
+            _add_contact_wrench(np.array(rows), np.array(flange), limit, wrench)
+        return wrench
 
     def link_states(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """Link index -> (centre of mass, its linear velocity, angular velocity), world frame,
@@ -156,30 +154,54 @@ class SimArm:
         from Pinocchio's world joint Jacobians (:class:`dfgym.models.KinematicsResult`).
         ``contacts``: :meth:`contacts` at this state, if already queried."""
         torque = np.zeros(self.model.nq)
-        rows = [(self._moved_by[c[3]], *c[5], c[9], *c[7], c[10], *c[11], c[12], *c[13])
-                for c in (self.contacts() if contacts is None else contacts)
+        rows = [_contact_row(self._moved_by[c[3]], c) for c in (self.contacts() if contacts is None else contacts)
                 if c[2] != self.body and c[3] != -1]  # the fixed base takes no joint torque
         if rows:
             _add_contact_torques(self.model.kinematics(q).joint_jacobians, np.array(rows), torque)
         return torque
 
 
-def _contact_force(c) -> np.ndarray:
-    """The force (3,) on the robot at PyBullet contact point ``c``: normal plus both frictions."""
-    return c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+def _contact_row(k: int, c) -> tuple:
+    """The row (k, p (3), f_n, n (3), f_1, d_1 (3), f_2, d_2 (3)) of PyBullet contact point ``c``
+    on the robot (p on the robot, n the normal on the other body, f_1, f_2 the frictions along
+    d_1, d_2), k the number of the model's joints that move its link."""
+    return (k, *c[5], c[9], *c[7], c[10], *c[11], c[12], *c[13])
+
+
+@njit
+def _row_force(row) -> tuple[float, float, float]:
+    """The force on the robot at a contact row (:func:`_contact_row`): f = f_n n + f_1 d_1 + f_2 d_2."""
+    return (row[4] * row[5] + row[8] * row[9] + row[12] * row[13],
+            row[4] * row[6] + row[8] * row[10] + row[12] * row[14],
+            row[4] * row[7] + row[8] * row[11] + row[12] * row[15])
+
+
+@njit
+def _add_contact_wrench(rows, flange, limit, wrench) -> None:
+    """wrench += (f, (p - flange) x f) summed over the contact rows, then saturated at +-limit."""
+    for r in range(rows.shape[0]):
+        row = rows[r]
+        fx, fy, fz = _row_force(row)
+        rx, ry, rz = row[1] - flange[0], row[2] - flange[1], row[3] - flange[2]
+        wrench[0] += fx
+        wrench[1] += fy
+        wrench[2] += fz
+        wrench[3] += ry * fz - rz * fy
+        wrench[4] += rz * fx - rx * fz
+        wrench[5] += rx * fy - ry * fx
+    for i in range(6):
+        wrench[i] = min(max(wrench[i], -limit[i]), limit[i])
 
 
 @njit
 def _add_contact_torques(joint_jacobians, rows, torque) -> None:
-    """torque += J_p^T f for each row (k, p (3), f_n, n (3), f_1, d_1 (3), f_2, d_2 (3)) of a
-    point p moved by the first k joints, f = f_n n + f_1 d_1 + f_2 d_2 (normal and frictions):
-    (v_i + w_i x p) . f = v_i . f + w_i . (p x f) per joint i (world joint Jacobians)."""
+    """torque += J_p^T f for each contact row (:func:`_contact_row`) of a point p moved by the
+    first k joints: (v_i + w_i x p) . f = v_i . f + w_i . (p x f) per joint i (world joint
+    Jacobians)."""
     for r in range(rows.shape[0]):
         row = rows[r]
         px, py, pz = row[1], row[2], row[3]
-        fx = row[4] * row[5] + row[8] * row[9] + row[12] * row[13]
-        fy = row[4] * row[6] + row[8] * row[10] + row[12] * row[14]
-        fz = row[4] * row[7] + row[8] * row[11] + row[12] * row[15]
+        fx, fy, fz = _row_force(row)
         mx, my, mz = py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx
         for i in range(int(row[0])):
             j = joint_jacobians[:, i]
