@@ -54,6 +54,15 @@ def test_kernels_compile_a_fixed_small_set_of_signatures():
                 policy.storage(variant(obs))
                 obs = env.step(variant({"a": action})["a"])[0]
         env.close()
+    env = gym.make("dfgym/IRB140Cycle-v1")  # random actions: contacts on the wrist sensor and the links
+    env.reset(seed=0)
+    rng, sensed, touched = np.random.default_rng(0), 0, 0
+    for _ in range(600):
+        obs = env.step(rng.uniform(-1.0, 1.0, 6).astype(np.float32))[0]
+        sensed += bool(obs["wrench"].any())
+        touched += bool(env.unwrapped.arm.contact_torque(obs["q"]).any())
+    assert sensed and touched, (sensed, touched)
+    env.close()
     grown = {name: d.signatures for name, d in dispatchers.items() if len(d.signatures) > before[name]}
     assert not grown, grown
     for name, d in dispatchers.items():
