@@ -15,6 +15,7 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 R, W, L, M = "tests/test_recorder.py", "tests/test_wrist_sensor.py", "tests/test_limits.py", "tests/test_metrics.py"
 RANDOM_WRENCH = "tests/test_wrist_sensor.py::test_wrench_under_random_contacts_is_the_saturated_sum_of_pybullets_forces"
+MOVING = "tests/test_envs.py::test_moving_posts_follow_their_bounded_paths"
 MUTATIONS = [
     ("recorder: contact speed uses the slower of before/after", "dfgym/recorder.py", "float(max(speeds))", "float(min(speeds))", [R]),
     ("recorder: point velocity w x r sign flipped", "dfgym/recorder.py", "return v + np.cross(omega, point - com)", "return v - np.cross(omega, point - com)", [R]),
@@ -30,6 +31,8 @@ MUTATIONS = [
     ("recorder: separation capped at 1 m", "dfgym/recorder.py", 'st["human_distance"].append(self._env.surface_distance)', 'st["human_distance"].append(min(self._env.surface_distance, 1.0))', [R]),
     ("recorder: separation + 1 cm", "dfgym/recorder.py", 'st["human_distance"].append(self._env.surface_distance)', 'st["human_distance"].append(self._env.surface_distance + 0.01)', [R]),
     ("recorder: human body velocity from the current pose only", "dfgym/recorder.py", "centre0, axis0 = human0[c[2]]", "centre0, axis0 = human[c[2]]", [R]),
+    ("moving posts: second sinusoid's velocity sign flipped", "dfgym/cells/posts.py", "+ amplitude[1, j, d] * frequency[1, j, 0] * np.cos(angle1))", "- amplitude[1, j, d] * frequency[1, j, 0] * np.cos(angle1))", [MOVING]),
+    ("moving posts: start offset sin(phi) dropped", "dfgym/cells/posts.py", "rise0, rise1 = np.sin(angle0) - np.sin(phase[0, j, 0]),", "rise0, rise1 = np.sin(angle0),", [MOVING]),
     ("distances: the scene's radius left out", "dfgym/distances.py", "- radii[i] - other_radii[k]", "- radii[i]", ["tests/test_distances.py"]),
     ("distances: segment parameter clamped at the wrong end", "dfgym/distances.py", "s, t = _clamp01((b - c) / a), 1.0", "s, t = _clamp01(-c / a), 1.0", ["tests/test_distances.py"]),
     ("recorder: m_R without the first link", "dfgym/recorder.py", "for j in range(1, robot_model.model.njoints)", "for j in range(2, robot_model.model.njoints)", [R]),

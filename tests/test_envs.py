@@ -312,3 +312,33 @@ def test_pose_reward_pays_position_and_orientation_progress(env_id):
         assert not terminated
     assert angle_paid > 1e-3  # the orientation term was exercised
     env.close()
+
+
+def test_moving_posts_follow_their_bounded_paths():
+    """PlanarMoving-v1's posts: at t = 0 on the episode's places, within MOVING_AMPLITUDE of them
+    and slower than MOVING_SPEED over 60 s, their velocities the central differences of their
+    positions, horizontal, and PyBullet's posts and the distance capsules where the points are."""
+    import pybullet as p
+
+    from dfgym.cells.posts import MOVING_AMPLITUDE, MOVING_SPEED, OBSTACLE_HEIGHT
+
+    env = gym.make("dfgym/PlanarMoving-v1")
+    for seed in range(3):
+        env.reset(seed=seed)
+        cell = env.unwrapped.cell
+        start = cell.points(0.0)[0].copy()
+        np.testing.assert_array_equal(start, cell.episode.points)
+        h = 1e-5
+        for t in np.linspace(0.0, 60.0, 301)[1:]:
+            before, after = cell.points(t - h)[0], cell.points(t + h)[0]
+            points, velocities = cell.points(t)
+            np.testing.assert_allclose(velocities, (after - before) / (2 * h), rtol=0, atol=1e-8)
+            assert np.linalg.norm(points - start, axis=1).max() <= MOVING_AMPLITUDE
+            assert np.linalg.norm(velocities, axis=1).max() <= MOVING_SPEED
+            assert (points[:, 2] == start[:, 2]).all() and (velocities[:, 2] == 0.0).all()
+            placed = [p.getBasePositionAndOrientation(b, physicsClientId=env.unwrapped.world.id)[0] for b in cell.posts]
+            np.testing.assert_array_equal(placed, points)
+            ends, _ = cell.capsules()
+            np.testing.assert_array_equal(ends.mean(axis=1), points)
+            np.testing.assert_allclose(ends[:, 1, 2] - ends[:, 0, 2], OBSTACLE_HEIGHT, rtol=1e-12)
+    env.close()

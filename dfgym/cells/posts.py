@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dfgym._jit import njit
 from dfgym.cells.base import Cell
 from dfgym.planar_scenarios import NOMINAL_PLANAR, PlanarScenario, bank_scenarios
 
@@ -48,7 +49,7 @@ class PostsCell(Cell):
         self._still = self._centres, np.zeros_like(self._centres)  # static posts: points, velocities
         self._amplitude = np.zeros((2, *self._centres.shape))
         self._frequency = np.zeros((2, len(self._centres), 1))
-        self._phase = np.zeros((2, *self._centres.shape))
+        self._phase = np.zeros((2, len(self._centres), 1))
         self._radii = np.array([radius for _, _, radius in scenario.obstacles], dtype=np.float64)
         self._ends = np.zeros((len(self._radii), 2, 3))
         self._place(self._centres)
@@ -83,15 +84,14 @@ class PostsCell(Cell):
     def points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if not self.moving:
             return self._still
-        angle = self._frequency * t + self._phase
-        points = self._centres + (self._amplitude * (np.sin(angle) - np.sin(self._phase))).sum(axis=0)
-        velocities = (self._amplitude * self._frequency * np.cos(angle)).sum(axis=0)
+        points, velocities = np.empty_like(self._centres), np.empty_like(self._centres)
+        _moving_posts(self._centres, self._amplitude, self._frequency, self._phase, float(t), points, velocities)
         self._move(points)
         return points, velocities
 
     def _move(self, points: np.ndarray) -> None:
         """The PyBullet posts and their capsules to ``points``."""
-        for body, point in zip(self.posts, points):
+        for body, point in zip(self.posts, points.tolist()):  # PyBullet reads lists faster
             self._world.move(body, point)
         self._place(points)
 
@@ -103,3 +103,17 @@ class PostsCell(Cell):
 
     def capsules(self) -> tuple[np.ndarray, np.ndarray]:
         return self._ends, self._radii
+
+
+@njit
+def _moving_posts(centres, amplitude, frequency, phase, t, points, velocities) -> None:
+    """The moving posts at time t, into ``points`` and ``velocities`` (m, 3): centres plus
+    sum_k a_k (sin(w_k t + phi_k) - sin(phi_k)), and its derivative, over the two sinusoids k
+    (each sum from 0.0, as NumPy's: a vertical -0.0 reads 0.0)."""
+    for j in range(centres.shape[0]):
+        angle0, angle1 = frequency[0, j, 0] * t + phase[0, j, 0], frequency[1, j, 0] * t + phase[1, j, 0]
+        rise0, rise1 = np.sin(angle0) - np.sin(phase[0, j, 0]), np.sin(angle1) - np.sin(phase[1, j, 0])
+        for d in range(3):
+            points[j, d] = centres[j, d] + ((0.0 + amplitude[0, j, d] * rise0) + amplitude[1, j, d] * rise1)
+            velocities[j, d] = ((0.0 + amplitude[0, j, d] * frequency[0, j, 0] * np.cos(angle0))
+                                + amplitude[1, j, d] * frequency[1, j, 0] * np.cos(angle1))
