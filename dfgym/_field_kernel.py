@@ -25,6 +25,7 @@ FAR_NODES = 40  # pairs needing more nodes with plain pieces or the map about sv
 CHEAP_NODES = 12  # plain pieces with at most this many nodes are taken without trying the map
 _MAPPED_COST = 8  # the map's extra work (complex asinh of the singularities) in nodes
 _TINY = 1e-300  # floor of squared lengths and speeds before division
+_STILL = (0.0,) * 11  # the moments of a link at rest: no kinetic field (eq 2), no gradient of it (note 3)
 _MIN_WIDTH = 1e-6  # kinks of |v_s| (min |v_s| / |w|, in segments) narrower than this are corners
 _KINK_WIDTH = 0.5  # and wider ones than this are smooth
 _NEAR_KINK = 100.0  # segments: the map about sv is tried for kinks no farther than this
@@ -343,6 +344,7 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
         w2_safe = max(w2, _TINY)
         sv = -vaw / w2_safe  # slowest point of the link and the width of |v_s|'s kink there
         width_v = math.sqrt(max(va2 * w2 - vaw * vaw, 0.0)) / w2_safe
+        still = closed and va2 == 0.0 and w2 == 0.0  # the static field in closed form is all there is
         for p in range(n_points):
             for x in range(3):
                 d0[x] = points[p, x] - a[i, x]
@@ -350,8 +352,11 @@ def field_one(eps, lam1, lam2, lam3, a, b, ja, jb, qd, points, sdf, ddf, grad_sd
             s0 = d0u / l2
             h2 = max(d02 - s0 * d0u, 0.0)  # squared distance from the line
             pair = (eps, lam1, lam2, lam3, closed, d02, d0u, l2, dva, dw - uva, uw, va2, vaw, w2)
-            count = _singularities(zeros, n_zeros, s0, h2, l2, sv, width_v, sing)
-            mom = _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, taus)
+            if still:
+                mom = _STILL
+            else:
+                count = _singularities(zeros, n_zeros, s0, h2, l2, sv, width_v, sing)
+                mom = _quadrature(pair, s0, h2, sv, width_v, sing, count, cuts, orders, grades, taus)
             if closed:
                 sdf_p, ca0, ca1, cb0, cb1 = _static_closed_form(eps, l2, d02, d0u)
             else:

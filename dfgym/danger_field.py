@@ -25,6 +25,10 @@ Static field for lambda1 = 2, in closed form: with ``d0 = r_j - a``, ``d1 = r_j 
 ``c = (SDF - e / (q0 q1)) / k^2``, taken from its series in ``k^2 / e^2`` where that cancels
 (short segments seen from afar, zero-length segments).
 
+A link at rest (both ends' velocities exactly zero: every link under FIRAS's static field, and
+a segment on the first joint's axis, as the Panda's first) then has nothing more: DDF and
+dDDF/dqd vanish (eq 2, note 3), and no quadrature is run for it.
+
 Everything else is Gauss-Legendre quadrature with error-controlled orders. The integrands
 are analytic in s except at known complex points: the branch points of |d| at
 ``s0 +- i h / l`` (``s0`` the point's projection on the segment's line, ``h`` its distance

@@ -33,6 +33,7 @@ MUTATIONS = [
     ("recorder: human body velocity from the current pose only", "dfgym/recorder.py", "centre0, axis0 = human0[c[2]]", "centre0, axis0 = human[c[2]]", [R]),
     ("moving posts: second sinusoid's velocity sign flipped", "dfgym/cells/posts.py", "+ amplitude[1, j, d] * frequency[1, j, 0] * np.cos(angle1))", "- amplitude[1, j, d] * frequency[1, j, 0] * np.cos(angle1))", [MOVING]),
     ("moving posts: start offset sin(phi) dropped", "dfgym/cells/posts.py", "rise0, rise1 = np.sin(angle0) - np.sin(phase[0, j, 0]),", "rise0, rise1 = np.sin(angle0),", [MOVING]),
+    ("danger field: a link with one end at rest taken as still", "dfgym/_field_kernel.py", "still = closed and va2 == 0.0 and w2 == 0.0", "still = closed and va2 == 0.0", ["tests/test_danger_field.py"]),
     ("distances: the scene's radius left out", "dfgym/distances.py", "- radii[i] - other_radii[k]", "- radii[i]", ["tests/test_distances.py"]),
     ("distances: segment parameter clamped at the wrong end", "dfgym/distances.py", "s, t = _clamp01((b - c) / a), 1.0", "s, t = _clamp01(-c / a), 1.0", ["tests/test_distances.py"]),
     ("recorder: m_R without the first link", "dfgym/recorder.py", "for j in range(1, robot_model.model.njoints)", "for j in range(2, robot_model.model.njoints)", [R]),
